@@ -1,0 +1,9 @@
+//! camgen: generates PLC function blocks (IEC 61131-3 Structured Text and C) that monitor
+//! electric-cam servo mechanisms, and checks that what it emits computes exactly what its own
+//! native Rust implementation computes.
+//!
+//! Data flow (see DESIGN.md): argv/config -> [`params::Params`] -> [`plan::Plan`] -> native,
+//! emitters, simulator -> verify.
+
+pub mod sim;
+pub mod st;

@@ -1,0 +1,1 @@
+//! Signal simulator (cam profiles, AR noise, portable RNG). Filled in by its own change.

@@ -1,0 +1,1 @@
+//! Structured Text reference interpreter. Filled in by its own change.
