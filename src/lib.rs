@@ -5,5 +5,13 @@
 //! Data flow (see DESIGN.md): argv/config -> [`params::Params`] -> [`plan::Plan`] -> native,
 //! emitters, simulator -> verify.
 
+pub mod cli;
+pub mod identify;
+pub mod names;
+pub mod native;
+pub mod oracle;
+pub mod params;
+pub mod plan;
 pub mod sim;
+pub mod simulate;
 pub mod st;

@@ -1,0 +1,74 @@
+//! The differencer: y(t) = sum_{i=0..D} (-1)^i C(D, i) tau(t - i), valid once D + 1 samples of
+//! one segment (and one buffer) have been seen.
+
+use super::real::Real;
+use super::state::Dump;
+use crate::plan::Plan;
+
+/// Mirrors the generated `<Prefix>_Diff` block.
+#[derive(Clone, Debug)]
+pub struct Differencer<F: Real> {
+    /// Signed binomial coefficients, as F.
+    coeff: Vec<F>,
+    /// tau(t) .. tau(t - D); `Tau[0]` is the newest.
+    pub tau: Vec<F>,
+    /// Samples since the last segment start, saturating at D + 1.
+    pub run: i32,
+    /// Output y(t) (0.0 while not valid).
+    pub y: F,
+    /// Output: y(t) is a valid difference.
+    pub valid: bool,
+}
+
+impl<F: Real> Differencer<F> {
+    /// A zero-initialised differencer, as a PLC instance starts.
+    pub fn new(plan: &Plan) -> Self {
+        Differencer {
+            coeff: plan
+                .binomial
+                .iter()
+                .map(|&c| F::from_f64(c as f64))
+                .collect(),
+            tau: vec![F::ZERO; plan.tau_len],
+            run: 0,
+            y: F::ZERO,
+            valid: false,
+        }
+    }
+
+    /// One sample. `boundary` is TRUE on the first sample of a new segment (or buffer).
+    pub fn step(&mut self, x: F, boundary: bool) {
+        let d = self.tau.len() - 1;
+        for i in (1..=d).rev() {
+            self.tau[i] = self.tau[i - 1];
+        }
+        self.tau[0] = x;
+        if boundary {
+            self.run = 1;
+        } else if self.run < self.tau.len() as i32 {
+            self.run += 1;
+        }
+        self.valid = self.run == self.tau.len() as i32;
+        self.y = if self.valid {
+            // tau[0] * 1 is exact, so the sum starts from tau[0] and adds the others in order.
+            let mut y = self.tau[0];
+            for i in 1..=d {
+                y = y + self.coeff[i] * self.tau[i];
+            }
+            y
+        } else {
+            F::ZERO
+        };
+    }
+}
+
+impl<F: Real> Dump for Differencer<F> {
+    fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
+        out.push((format!("{prefix}Y"), self.y.bits()));
+        out.push((format!("{prefix}Valid"), self.valid as u64));
+        for (i, t) in self.tau.iter().enumerate() {
+            out.push((format!("{prefix}Tau[{i}]"), t.bits()));
+        }
+        out.push((format!("{prefix}Run"), self.run as i64 as u64));
+    }
+}

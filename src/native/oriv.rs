@@ -1,0 +1,204 @@
+//! ORIV, Algorithm 1 of the paper (SPEC.md section 3), in the canonical operation order of
+//! [`crate::native`]'s module documentation.
+
+use super::real::Real;
+use super::state::Dump;
+use crate::plan::Plan;
+
+/// Mirrors the generated `<Prefix>_Oriv` block. Matrices are row-major `Vec`s.
+#[derive(Clone, Debug)]
+pub struct Oriv<F: Real> {
+    n: usize,
+    m: usize,
+    lag: usize,
+    psi: F,
+    /// y(t) .. y(t - D - m); `History[0]` is the newest.
+    pub history: Vec<F>,
+    /// Consecutive valid differences, saturating at the window length D + m + 1.
+    pub run: i32,
+    /// P, n x n.
+    pub p: Vec<F>,
+    /// R = sum z phi^T, m x n.
+    pub r: Vec<F>,
+    /// rho = sum z y, m.
+    pub rho: Vec<F>,
+    /// Output: the estimate theta, n.
+    pub theta: Vec<F>,
+    /// Output: updates since the last restart.
+    pub updates: u32,
+    /// Output: a numerical fault (det zero or not finite); no more updates until restart.
+    pub fault: bool,
+}
+
+impl<F: Real> Oriv<F> {
+    /// A zero-initialised estimator, as a PLC instance starts (it is restarted before use).
+    pub fn new(plan: &Plan) -> Self {
+        let (n, m) = (plan.n, plan.m);
+        Oriv {
+            n,
+            m,
+            lag: plan.lag,
+            psi: F::from_f64(plan.params.psi),
+            history: vec![F::ZERO; plan.window],
+            run: 0,
+            p: vec![F::ZERO; n * n],
+            r: vec![F::ZERO; m * n],
+            rho: vec![F::ZERO; m],
+            theta: vec![F::ZERO; n],
+            updates: 0,
+            fault: false,
+        }
+    }
+
+    /// One call: `restart` first resets the whole state; then a valid `y` is pushed into the
+    /// history and, once the window is full, one update is made. An invalid y empties the window.
+    pub fn step(&mut self, restart: bool, y: F, valid: bool) {
+        if restart {
+            self.restart();
+        }
+        if !valid {
+            self.run = 0;
+        } else if !self.fault {
+            let w = self.history.len();
+            for i in (1..w).rev() {
+                self.history[i] = self.history[i - 1];
+            }
+            self.history[0] = y;
+            if self.run < w as i32 {
+                self.run += 1;
+            }
+            if self.run == w as i32 {
+                self.update(y);
+            }
+        }
+    }
+
+    fn restart(&mut self) {
+        let n = self.n;
+        self.history.fill(F::ZERO);
+        self.run = 0;
+        for i in 0..n {
+            for j in 0..n {
+                self.p[i * n + j] = if i == j { self.psi } else { F::ZERO };
+            }
+        }
+        self.r.fill(F::ZERO);
+        self.rho.fill(F::ZERO);
+        self.theta.fill(F::ZERO);
+        self.updates = 0;
+        self.fault = false;
+    }
+
+    fn update(&mut self, y: F) {
+        let (n, m) = (self.n, self.m);
+        let h = &self.history;
+        let phi: Vec<F> = (0..n).map(|j| -h[1 + j]).collect();
+        let z: Vec<F> = (0..m).map(|k| -h[self.lag + k]).collect();
+        let mut zz = F::ZERO;
+        let mut zr = F::ZERO;
+        for k in 0..m {
+            zz = zz + z[k] * z[k];
+            zr = zr + z[k] * self.rho[k];
+        }
+        let mut eta = vec![F::ZERO; n];
+        for j in 0..n {
+            let mut acc = F::ZERO;
+            for k in 0..m {
+                acc = acc + self.r[k * n + j] * z[k];
+            }
+            eta[j] = acc;
+        }
+        let mut pe = vec![F::ZERO; n];
+        let mut pp = vec![F::ZERO; n];
+        for i in 0..n {
+            let mut a = F::ZERO;
+            let mut b = F::ZERO;
+            for j in 0..n {
+                a = a + self.p[i * n + j] * eta[j];
+                b = b + self.p[i * n + j] * phi[j];
+            }
+            pe[i] = a;
+            pp[i] = b;
+        }
+        let (mut s11, mut s12, mut s21, mut s22) = (F::ZERO, F::ZERO, F::ZERO, F::ZERO);
+        for i in 0..n {
+            s11 = s11 + eta[i] * pe[i];
+            s12 = s12 + eta[i] * pp[i];
+            s21 = s21 + phi[i] * pe[i];
+            s22 = s22 + phi[i] * pp[i];
+        }
+        s11 = s11 - zz;
+        s12 = s12 + F::ONE;
+        s21 = s21 + F::ONE;
+        let det = s11 * s22 - s12 * s21;
+        if !(det.abs() > F::ZERO && det.abs() <= F::MAX) {
+            self.fault = true;
+            return;
+        }
+        let i11 = s22 / det;
+        let i12 = -s12 / det;
+        let i21 = -s21 / det;
+        let i22 = s11 / det;
+        let k0: Vec<F> = (0..n).map(|i| pe[i] * i11 + pp[i] * i21).collect();
+        let k1: Vec<F> = (0..n).map(|i| pe[i] * i12 + pp[i] * i22).collect();
+        let mut et = F::ZERO;
+        let mut ft = F::ZERO;
+        for j in 0..n {
+            et = et + eta[j] * self.theta[j];
+            ft = ft + phi[j] * self.theta[j];
+        }
+        let r0 = zr - et;
+        let r1 = y - ft;
+        for i in 0..n {
+            self.theta[i] = self.theta[i] + (k0[i] * r0 + k1[i] * r1);
+        }
+        let mut ep = vec![F::ZERO; n];
+        let mut fp = vec![F::ZERO; n];
+        for j in 0..n {
+            let mut a = F::ZERO;
+            let mut b = F::ZERO;
+            for i in 0..n {
+                a = a + eta[i] * self.p[i * n + j];
+                b = b + phi[i] * self.p[i * n + j];
+            }
+            ep[j] = a;
+            fp[j] = b;
+        }
+        for i in 0..n {
+            for j in 0..n {
+                self.p[i * n + j] = self.p[i * n + j] - (k0[i] * ep[j] + k1[i] * fp[j]);
+            }
+        }
+        for k in 0..m {
+            for j in 0..n {
+                self.r[k * n + j] = self.r[k * n + j] + z[k] * phi[j];
+            }
+            self.rho[k] = self.rho[k] + z[k] * y;
+        }
+        self.updates += 1;
+    }
+}
+
+impl<F: Real> Dump for Oriv<F> {
+    fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
+        let n = self.n;
+        for (i, t) in self.theta.iter().enumerate() {
+            out.push((format!("{prefix}Theta[{i}]"), t.bits()));
+        }
+        out.push((format!("{prefix}Updates"), self.updates as u64));
+        out.push((format!("{prefix}Fault"), self.fault as u64));
+        for (i, v) in self.history.iter().enumerate() {
+            out.push((format!("{prefix}History[{i}]"), v.bits()));
+        }
+        out.push((format!("{prefix}Run"), self.run as i64 as u64));
+        for (idx, v) in self.p.iter().enumerate() {
+            out.push((format!("{prefix}P[{},{}]", idx / n, idx % n), v.bits()));
+        }
+        for (idx, v) in self.r.iter().enumerate() {
+            out.push((format!("{prefix}R[{},{}]", idx / n, idx % n), v.bits()));
+        }
+        for (i, v) in self.rho.iter().enumerate() {
+            out.push((format!("{prefix}Rho[{i}]"), v.bits()));
+        }
+    }
+}

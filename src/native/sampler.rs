@@ -1,0 +1,104 @@
+//! The double buffer and the fast-task sampler that fills it.
+
+use super::real::Real;
+use super::state::Dump;
+use crate::plan::Plan;
+
+/// Saturation value of the UDINT counters (they never wrap).
+pub const COUNT_MAX: u32 = u32::MAX;
+
+/// Mirrors the generated `<Prefix>_Buffer` STRUCT: two banks of N samples and boundary flags.
+/// A bank with `full[b]` TRUE belongs to the monitor; otherwise to the sampler.
+#[derive(Clone, Debug)]
+pub struct Buffer<F: Real> {
+    /// Samples per bank.
+    pub len: usize,
+    /// `Sample[bank, i]`, row-major.
+    pub sample: Vec<F>,
+    /// `Boundary[bank, i]`.
+    pub boundary: Vec<bool>,
+    /// `Full[bank]`: handed to the monitor.
+    pub full: [bool; 2],
+    /// Times the sampler found the next bank still held by the monitor.
+    pub overruns: u32,
+    /// Samples dropped while waiting for the monitor.
+    pub dropped: u32,
+}
+
+impl<F: Real> Buffer<F> {
+    /// A zero-initialised buffer.
+    pub fn new(plan: &Plan) -> Self {
+        let len = plan.params.buffer;
+        Buffer {
+            len,
+            sample: vec![F::ZERO; 2 * len],
+            boundary: vec![false; 2 * len],
+            full: [false; 2],
+            overruns: 0,
+            dropped: 0,
+        }
+    }
+}
+
+impl<F: Real> Dump for Buffer<F> {
+    /// The bookkeeping only: the banks are inputs copied verbatim, compared through their effect.
+    fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
+        for b in 0..2 {
+            out.push((format!("{prefix}Full[{b}]"), self.full[b] as u64));
+        }
+        out.push((format!("{prefix}Overruns"), self.overruns as u64));
+        out.push((format!("{prefix}Dropped"), self.dropped as u64));
+    }
+}
+
+/// Mirrors the generated `<Prefix>_Sampler` block (fast task).
+#[derive(Clone, Debug, Default)]
+pub struct Sampler {
+    /// The bank being written.
+    pub bank: i32,
+    /// The next index in that bank.
+    pub pos: i32,
+    /// Output: samples are being dropped because the monitor still holds the next bank.
+    pub overrun: bool,
+}
+
+impl Sampler {
+    /// One fast-task cycle.
+    pub fn step<F: Real>(&mut self, buf: &mut Buffer<F>, enable: bool, torque: F, boundary: bool) {
+        if !enable {
+            // A buffer never has a gap: writing restarts at the bank's first sample.
+            self.pos = 0;
+            self.overrun = false;
+            return;
+        }
+        let bank = self.bank as usize;
+        if self.pos == 0 && buf.full[bank] {
+            if buf.dropped < COUNT_MAX {
+                buf.dropped += 1;
+            }
+            if !self.overrun && buf.overruns < COUNT_MAX {
+                buf.overruns += 1;
+            }
+            self.overrun = true;
+        } else {
+            self.overrun = false;
+            let at = bank * buf.len + self.pos as usize;
+            buf.sample[at] = torque;
+            buf.boundary[at] = boundary;
+            self.pos += 1;
+            if self.pos == buf.len as i32 {
+                buf.full[bank] = true;
+                self.bank = 1 - self.bank;
+                self.pos = 0;
+            }
+        }
+    }
+}
+
+impl Dump for Sampler {
+    fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
+        out.push((format!("{prefix}Overrun"), self.overrun as u64));
+        out.push((format!("{prefix}Bank"), self.bank as i64 as u64));
+        out.push((format!("{prefix}Pos"), self.pos as i64 as u64));
+    }
+}

@@ -1,0 +1,164 @@
+//! Everything derived from [`Params`], computed once: sizes, coefficients, names, error codes.
+//! The native blocks and every emitter read their numbers and names from here.
+
+use crate::params::Params;
+
+/// A run-time error code of the generated monitor (its `ErrorID` output).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ErrorCode {
+    /// The value, a DINT (`16#81xx`, in the range Siemens status words use for errors).
+    pub code: i32,
+    /// The constant's name in the generated code.
+    pub name: &'static str,
+    /// What it means and how the block recovers.
+    pub meaning: &'static str,
+}
+
+/// No error.
+pub const ERR_NONE: i32 = 0;
+/// A torque sample was NaN or infinite.
+pub const ERR_SAMPLE: ErrorCode = ErrorCode {
+    code: 0x8101,
+    name: "ERR_SAMPLE",
+    meaning: "a torque sample was NaN or infinite; the buffer is discarded, the next one starts fresh",
+};
+/// det(S) zero or not finite, or a non-finite estimate.
+pub const ERR_NUMERIC: ErrorCode = ErrorCode {
+    code: 0x8102,
+    name: "ERR_NUMERIC",
+    meaning: "det(S) was zero or not finite, or the estimate was not finite; the model is discarded, the next buffer starts fresh",
+};
+/// A buffer held no complete update window.
+pub const ERR_NO_UPDATES: ErrorCode = ErrorCode {
+    code: 0x8103,
+    name: "ERR_NO_UPDATES",
+    meaning: "a buffer held no window of D + m + 1 valid differences (segments too short); no model",
+};
+/// The Threshold input is not a finite number > 0.
+pub const ERR_THRESHOLD: ErrorCode = ErrorCode {
+    code: 0x8104,
+    name: "ERR_THRESHOLD",
+    meaning: "the Threshold input is not a finite number > 0; processing pauses until it is",
+};
+/// A reference with a zero or non-finite coefficient.
+pub const ERR_REFERENCE: ErrorCode = ErrorCode {
+    code: 0x8105,
+    name: "ERR_REFERENCE",
+    meaning: "a loaded or learned reference has a zero or non-finite coefficient; it is not used (a learned one is relearned)",
+};
+/// Every error code, in the order the header table lists them.
+pub const ERROR_CODES: [ErrorCode; 5] = [
+    ERR_SAMPLE,
+    ERR_NUMERIC,
+    ERR_NO_UPDATES,
+    ERR_THRESHOLD,
+    ERR_REFERENCE,
+];
+
+/// Values of the monitor's `State` output.
+pub const STATE_DISABLED: i32 = 0;
+/// Learning the reference (fewer than R healthy models so far).
+pub const STATE_LEARNING: i32 = 1;
+/// Comparing each model with the reference.
+pub const STATE_MONITORING: i32 = 2;
+
+/// The names of the generated blocks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Names {
+    /// The double buffer STRUCT.
+    pub buffer: String,
+    /// Differencer FB.
+    pub diff: String,
+    /// ORIV estimator FB.
+    pub oriv: String,
+    /// Fast-task sampler FB.
+    pub sampler: String,
+    /// Slow-task monitor FB.
+    pub monitor: String,
+    /// Example fast-task PROGRAM.
+    pub fast_task: String,
+    /// Example slow-task PROGRAM.
+    pub slow_task: String,
+}
+
+/// The derived plan.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The validated parameters it was derived from.
+    pub params: Params,
+    /// AR order n.
+    pub n: usize,
+    /// Instrument count m = n + q.
+    pub m: usize,
+    /// Difference order D.
+    pub d: usize,
+    /// Torque history of the differencer: D + 1 samples.
+    pub tau_len: usize,
+    /// Difference history of ORIV: y(t) .. y(t - D - m), D + m + 1 values.
+    pub window: usize,
+    /// Lag of the first instrument: z(t) starts at y(t - D - 1).
+    pub lag: usize,
+    /// Signed binomial coefficients (-1)^i C(D, i), i = 0..=D.
+    pub binomial: Vec<i64>,
+    /// Generated names.
+    pub names: Names,
+}
+
+impl Plan {
+    /// Derives the plan.
+    pub fn new(params: &Params) -> Plan {
+        let n = params.order;
+        let m = n + params.q;
+        let d = params.diff_order;
+        let mut binomial = vec![1i64];
+        for i in 1..=d {
+            let prev = binomial[i - 1];
+            binomial.push(-prev * (d - i + 1) as i64 / i as i64);
+        }
+        let p = &params.name;
+        Plan {
+            params: params.clone(),
+            n,
+            m,
+            d,
+            tau_len: d + 1,
+            window: d + m + 1,
+            lag: d + 1,
+            binomial,
+            names: Names {
+                buffer: format!("{p}_Buffer"),
+                diff: format!("{p}_Diff"),
+                oriv: format!("{p}_Oriv"),
+                sampler: format!("{p}_Sampler"),
+                monitor: format!("{p}_Monitor"),
+                fast_task: format!("{p}_FastTask"),
+                slow_task: format!("{p}_SlowTask"),
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::GenArgs;
+
+    #[test]
+    fn binomials_alternate_and_sum_to_zero() {
+        for dd in 1..=7 {
+            let p = GenArgs {
+                diff_order: Some(dd),
+                ..Default::default()
+            }
+            .resolve()
+            .unwrap();
+            let plan = Plan::new(&p);
+            assert_eq!(plan.binomial.len(), dd as usize + 1);
+            assert_eq!(plan.binomial.iter().sum::<i64>(), 0);
+            assert_eq!(plan.binomial[1], -dd);
+        }
+        let plan = Plan::new(&Params::defaults());
+        assert_eq!(plan.binomial, vec![1, -4, 6, -4, 1]);
+        assert_eq!((plan.n, plan.m, plan.d, plan.window), (2, 8, 4, 13));
+    }
+}
