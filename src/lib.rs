@@ -12,6 +12,7 @@ pub mod native;
 pub mod oracle;
 pub mod params;
 pub mod plan;
+pub mod scenario;
 pub mod sim;
 pub mod simulate;
 pub mod st;

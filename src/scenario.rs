@@ -1,0 +1,420 @@
+//! Scenarios shared by every executor (native, interpreted ST, compiled C): the fast task calls
+//! the sampler once per tick, the slow task calls the monitor every K ticks. A scenario is fixed
+//! in advance (inputs never depend on outputs), so an executor can run it whole, even in another
+//! process, and return a [`Record`] stream to compare.
+
+use crate::native::{Buffer, Dump, Monitor, MonitorInputs, Real, Sampler};
+use crate::params::RealKind;
+use crate::plan::Plan;
+use crate::sim::{CamProfile, Fault, SimError, TraceConfig, ar_from_poles};
+
+/// The monitor's inputs in one slow-task call (values as f64; an executor rounds to its type).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorCall {
+    /// Enable.
+    pub enable: bool,
+    /// Threshold.
+    pub threshold: f64,
+    /// Acknowledge.
+    pub acknowledge: bool,
+    /// Relearn.
+    pub relearn: bool,
+    /// LoadReference.
+    pub load_reference: bool,
+    /// ExtReference.
+    pub ext_reference: Vec<f64>,
+}
+
+/// One fast-task tick, optionally followed by a slow-task call.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tick {
+    /// The sampler's Enable.
+    pub enable: bool,
+    /// The torque sample.
+    pub torque: f64,
+    /// The segment-boundary flag.
+    pub boundary: bool,
+    /// The monitor call after this tick, if any.
+    pub monitor: Option<MonitorCall>,
+}
+
+/// A named scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Name, for reports.
+    pub name: String,
+    /// The ticks in order.
+    pub ticks: Vec<Tick>,
+}
+
+/// What an executor reports: after every monitor call its outputs; and after every call that
+/// released a bank (the end of a model, or a discarded buffer) the whole state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// Index of the monitor call (0-based) in the scenario.
+    pub call: usize,
+    /// "outputs" or "state".
+    pub kind: &'static str,
+    /// (ST path, bit pattern), sorted by path.
+    pub values: Vec<(String, u64)>,
+}
+
+/// The monitor's outputs, by ST name (the subset of [`Dump`] that is VAR_OUTPUT).
+pub const MONITOR_OUTPUTS: &[&str] = &[
+    "Valid",
+    "Busy",
+    "Error",
+    "ErrorID",
+    "State",
+    "ModelCount",
+    "Model",
+    "Reference",
+    "ReferenceValid",
+    "Indices",
+    "Nrmse",
+    "Fault",
+    "Overruns",
+    "Dropped",
+    "Updates",
+];
+
+/// True when `path` (e.g. `Model[1]`) is one of the monitor's outputs.
+pub fn is_monitor_output(path: &str) -> bool {
+    let base = path.split('[').next().unwrap_or(path);
+    MONITOR_OUTPUTS.contains(&base)
+}
+
+/// Slow-task period in fast ticks used by the built-in scenarios.
+pub const MONITOR_EVERY: usize = 10;
+
+/// A signal for the plan: a cam of the degree its difference order removes (3, 5 or 7), AR
+/// poles of radius 0.9 (n = 2: the paper's), noise variance 1e-8, optionally a fault.
+pub fn signal_config(
+    plan: &Plan,
+    samples: usize,
+    seed: u64,
+    fault: Option<(usize, f64)>,
+) -> TraceConfig {
+    let degree = match plan.d {
+        0..=3 => 3,
+        4 | 5 => 5,
+        _ => 7,
+    };
+    let via = CamProfile::paper().via_points().to_vec();
+    let cam = CamProfile::new(via, degree).expect("the paper via-points make a valid cam");
+    let poles = |radius: f64| -> Vec<(f64, f64)> {
+        let pairs = plan.n / 2;
+        let mut p: Vec<(f64, f64)> = (0..pairs)
+            .map(|k| (radius, std::f64::consts::PI * (0.7 - 0.25 * k as f64)))
+            .collect();
+        if plan.n % 2 == 1 {
+            p.push((-radius, 0.0));
+        }
+        p
+    };
+    TraceConfig {
+        cam,
+        master_speed_deg_s: 1440.0,
+        ts: 0.001,
+        inertia: 0.0044,
+        samples,
+        ar: ar_from_poles(&poles(0.9)),
+        noise_variance: 1e-8,
+        seed,
+        fault: fault.map(|(start, radius)| Fault {
+            start,
+            ar: ar_from_poles(&poles(radius)),
+        }),
+    }
+}
+
+/// Builds scenarios from a plan.
+pub struct Builder<'a> {
+    plan: &'a Plan,
+    ticks: Vec<Tick>,
+}
+
+impl<'a> Builder<'a> {
+    /// An empty scenario.
+    pub fn new(plan: &'a Plan) -> Self {
+        Builder {
+            plan,
+            ticks: Vec::new(),
+        }
+    }
+
+    /// The default monitor call: enabled, the plan's threshold, no commands.
+    pub fn idle_call(&self) -> MonitorCall {
+        MonitorCall {
+            enable: true,
+            threshold: self.plan.params.threshold,
+            acknowledge: false,
+            relearn: false,
+            load_reference: false,
+            ext_reference: vec![0.0; self.plan.n],
+        }
+    }
+
+    /// Appends the samples of a trace, the monitor called every `every` ticks (0: never) with `call`.
+    pub fn samples(
+        &mut self,
+        torque: &[f64],
+        boundary: &[bool],
+        every: usize,
+        call: &MonitorCall,
+    ) -> &mut Self {
+        for (&x, &b) in torque.iter().zip(boundary) {
+            let k = self.ticks.len() + 1;
+            self.ticks.push(Tick {
+                enable: true,
+                torque: x,
+                boundary: b,
+                monitor: (every > 0 && k % every == 0).then(|| call.clone()),
+            });
+        }
+        self
+    }
+
+    /// Changes the monitor call after the last tick (adds one if there is none).
+    pub fn then_call(&mut self, call: MonitorCall) -> &mut Self {
+        if let Some(t) = self.ticks.last_mut() {
+            t.monitor = Some(call);
+        }
+        self
+    }
+
+    /// Finishes the scenario.
+    pub fn build(&mut self, name: &str) -> Scenario {
+        Scenario {
+            name: name.into(),
+            ticks: std::mem::take(&mut self.ticks),
+        }
+    }
+}
+
+/// The built-in scenarios for a plan: healthy, faulty, and one exercising every exceptional
+/// path (NaN sample, overrun, acknowledge, relearn, external reference, bad threshold, disable).
+/// `buffers` is the number of healthy buffers after learning.
+pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>, SimError> {
+    let n = plan.params.buffer;
+    let r = plan.params.ref_models;
+    // One buffer of drain time at the end so the last full bank is processed.
+    let total = (r + buffers + 1) * n;
+    let healthy = signal_config(plan, total, seed, None).generate()?;
+    let mut b = Builder::new(plan);
+    let idle = b.idle_call();
+    let healthy_sc = b
+        .samples(&healthy.torque, &healthy.boundary, MONITOR_EVERY, &idle)
+        .build("healthy");
+
+    let faulty = signal_config(plan, total, seed + 1, Some(((r + 1) * n, 0.8))).generate()?;
+    let faulty_sc = b
+        .samples(&faulty.torque, &faulty.boundary, MONITOR_EVERY, &idle)
+        .build("fault");
+
+    // Exceptional paths, in order, on a healthy signal.
+    let ev = signal_config(plan, (r + 8) * n, seed + 2, None).generate()?;
+    let (t, f) = (&ev.torque, &ev.boundary);
+    let mut torque = t.clone();
+    let nan_at = (r + 1) * n + n / 3;
+    torque[nan_at] = f64::NAN;
+    torque[nan_at + 1] = f64::INFINITY;
+    let mut b = Builder::new(plan);
+    let mut call = idle.clone();
+    // Learn the reference, with the threshold briefly invalid on the way.
+    b.samples(&torque[..n], &f[..n], MONITOR_EVERY, &call);
+    b.then_call(MonitorCall {
+        threshold: -1.0,
+        ..idle.clone()
+    });
+    b.samples(&torque[n..2 * n], &f[n..2 * n], MONITOR_EVERY, &call);
+    b.then_call(MonitorCall {
+        threshold: f64::NAN,
+        ..idle.clone()
+    });
+    let seg = |k: usize| k * n..(k + 1) * n;
+    let mut k = 2;
+    while k < r + 2 {
+        let s = seg(k);
+        b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+        k += 1;
+    }
+    // Overrun: the slow task starved for two buffers.
+    let s = k * n..(k + 2) * n;
+    b.samples(&torque[s.clone()], &f[s], 0, &call);
+    k += 2;
+    // Disable and enable again mid-buffer.
+    let s = seg(k);
+    b.samples(
+        &torque[s.start..s.start + n / 2],
+        &f[s.start..s.start + n / 2],
+        MONITOR_EVERY,
+        &call,
+    );
+    b.then_call(MonitorCall {
+        enable: false,
+        ..idle.clone()
+    });
+    b.samples(
+        &torque[s.start + n / 2..s.end],
+        &f[s.start + n / 2..s.end],
+        MONITOR_EVERY,
+        &call,
+    );
+    k += 1;
+    // A low threshold latches the fault; acknowledge clears it.
+    call.threshold = 1e-9;
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+    k += 1;
+    call.threshold = idle.threshold;
+    b.then_call(MonitorCall {
+        acknowledge: true,
+        ..idle.clone()
+    });
+    // External reference: one invalid (a zero), then a valid one; then relearn.
+    let mut bad = MonitorCall {
+        load_reference: true,
+        ..idle.clone()
+    };
+    bad.ext_reference = (0..plan.n)
+        .map(|i| if i == 0 { 0.0 } else { 0.5 })
+        .collect();
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+    k += 1;
+    b.then_call(bad);
+    let mut good = MonitorCall {
+        load_reference: true,
+        ..idle.clone()
+    };
+    good.ext_reference = (0..plan.n).map(|i| 0.5 - 0.1 * i as f64).collect();
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+    k += 1;
+    b.then_call(good);
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+    b.then_call(MonitorCall {
+        relearn: true,
+        ..idle.clone()
+    });
+    let rest = (k + 1) * n..torque.len();
+    b.samples(&torque[rest.clone()], &f[rest], MONITOR_EVERY, &call);
+    let events = b.build("events");
+    Ok(vec![healthy_sc, faulty_sc, events])
+}
+
+/// Runs a scenario through the native implementation in float type F.
+pub fn run_native<F: Real>(plan: &Plan, sc: &Scenario) -> Vec<Record> {
+    let mut buf = Buffer::<F>::new(plan);
+    let mut sampler = Sampler::default();
+    let mut monitor = Monitor::<F>::new(plan);
+    let mut out = Vec::new();
+    let mut call = 0;
+    for tick in &sc.ticks {
+        sampler.step(
+            &mut buf,
+            tick.enable,
+            F::from_f64(tick.torque),
+            tick.boundary,
+        );
+        let Some(mc) = &tick.monitor else { continue };
+        let inputs = MonitorInputs {
+            enable: mc.enable,
+            threshold: F::from_f64(mc.threshold),
+            acknowledge: mc.acknowledge,
+            relearn: mc.relearn,
+            load_reference: mc.load_reference,
+            ext_reference: mc.ext_reference.iter().map(|&x| F::from_f64(x)).collect(),
+        };
+        let bank_before = monitor.bank;
+        monitor.step(&mut buf, &inputs);
+        let mut state = Vec::new();
+        monitor.dump("", &mut state);
+        let outputs = state
+            .iter()
+            .filter(|(p, _)| is_monitor_output(p))
+            .cloned()
+            .collect();
+        out.push(record(call, "outputs", outputs));
+        if monitor.bank != bank_before {
+            sampler.dump("Sampler.", &mut state);
+            buf.dump("Buf.", &mut state);
+            out.push(record(call, "state", state));
+        }
+        call += 1;
+    }
+    out
+}
+
+/// Runs a scenario natively in the plan's float type.
+pub fn run_native_for(plan: &Plan, sc: &Scenario) -> Vec<Record> {
+    match plan.params.real {
+        RealKind::Lreal => run_native::<f64>(plan, sc),
+        RealKind::Real => run_native::<f32>(plan, sc),
+    }
+}
+
+/// A record with its values sorted by path.
+pub fn record(call: usize, kind: &'static str, mut values: Vec<(String, u64)>) -> Record {
+    values.sort();
+    Record { call, kind, values }
+}
+
+/// The first difference between two record streams, described for a person, or None.
+pub fn first_mismatch(expected: &[Record], actual: &[Record], label: &str) -> Option<String> {
+    for (e, a) in expected.iter().zip(actual) {
+        if (e.call, e.kind) != (a.call, a.kind) {
+            return Some(format!(
+                "record order differs: native has {} after call {}, {label} has {} after call {}",
+                e.kind, e.call, a.kind, a.call
+            ));
+        }
+        let mut ai = a.values.iter().peekable();
+        for (path, bits) in &e.values {
+            match a.values.binary_search_by(|(p, _)| p.as_str().cmp(path)) {
+                Ok(i) if a.values[i].1 == *bits => {}
+                Ok(i) => {
+                    return Some(format!(
+                        "{path} after monitor call {}: native {:#x}, {label} {:#x}",
+                        e.call, bits, a.values[i].1
+                    ));
+                }
+                Err(_) => {
+                    return Some(format!(
+                        "{path} after monitor call {}: missing in {label}",
+                        e.call
+                    ));
+                }
+            }
+        }
+        let _ = ai.next();
+        if e.values.len() != a.values.len() {
+            let extra: Vec<&String> = a
+                .values
+                .iter()
+                .map(|(p, _)| p)
+                .filter(|p| e.values.binary_search_by(|(q, _)| q.cmp(p)).is_err())
+                .take(3)
+                .collect();
+            return Some(format!(
+                "{} after monitor call {}: {label} has values native does not: {extra:?}",
+                e.kind, e.call
+            ));
+        }
+    }
+    if expected.len() != actual.len() {
+        return Some(format!(
+            "native has {} records, {label} {}",
+            expected.len(),
+            actual.len()
+        ));
+    }
+    None
+}
+
+/// Values compared in two record streams (for the "what was compared" line).
+pub fn count_values(records: &[Record]) -> usize {
+    records.iter().map(|r| r.values.len()).sum()
+}
