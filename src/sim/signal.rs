@@ -8,7 +8,7 @@
 //!   acceleration is `q''(t) = d2q/dp2 * Vp^2 * pi / 180` in rad/s^2 (`d2q/dp2 * Vp^2`
 //!   alone would be deg/s^2);
 //! - ideal torque `tau_ideal = J * q''(t)` in N m with `inertia = J` in kg m^2, computed as
-//!   `inertia * (d2q/dp2 * (Vp * Vp) * (pi / 180))`;
+//!   `inertia * (d2q/dp2 * ((Vp * Vp) * (pi / 180)))` (in exactly that association);
 //! - measured torque `tau = tau_ideal + e`, `e` the AR noise in N m, driven by white normal
 //!   noise `w` of variance `noise_variance` (N^2 m^2; the paper's sigma_w^2 — the variance of
 //!   the *driving* noise, not of `e`).
