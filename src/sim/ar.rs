@@ -43,7 +43,7 @@ pub fn ar_is_stable(theta: &[f64]) -> bool {
     }
     let mut a: Vec<f64> = theta.to_vec();
     while let Some(&k) = a.last() {
-        if !(k.abs() < 1.0) {
+        if k.abs() >= 1.0 {
             return false;
         }
         let m = a.len();

@@ -125,7 +125,7 @@ impl CamProfile {
             if vals.iter().any(|x| !x.is_finite()) {
                 return Err(SimError::NonFiniteViaPoint { index: i });
             }
-            if i > 0 && !(v.master > via[i - 1].master) {
+            if i > 0 && v.master <= via[i - 1].master {
                 return Err(SimError::MasterNotIncreasing { index: i });
             }
         }
