@@ -6,6 +6,7 @@
 //! emitters, simulator -> verify.
 
 pub mod cli;
+pub mod emit;
 pub mod identify;
 pub mod names;
 pub mod native;

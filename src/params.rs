@@ -72,7 +72,8 @@ pub struct GenArgs {
     /// NRMSE threshold Th above which a model counts as faulty (0 < Th <= 10; default 0.1).
     #[arg(long, value_name = "TH")]
     pub threshold: Option<f64>,
-    /// Initial covariance P(0) = psi * I (1 <= psi <= 1e12; default 1e6).
+    /// Initial covariance P(0) = psi * I (1 <= psi <= 1e30; default 1e10, for torque noise of the
+    /// paper's scale; psi must grow as 1/sigma^4 of the differenced torque, see README).
     #[arg(long, value_name = "PSI")]
     pub psi: Option<f64>,
     /// PLC floating-point type [default lreal].
@@ -160,8 +161,13 @@ pub const REF_MODELS_RANGE: (i64, i64) = (1, 100);
 pub const CONFIRM_RANGE: (i64, i64) = (1, 100);
 /// Th: an NRMSE above 10 (1000 %) says nothing a smaller threshold does not.
 pub const THRESHOLD_MAX: f64 = 10.0;
-/// psi: below 1 the prior dominates the data; above 1e12 P loses all digits in REAL and most in LREAL.
-pub const PSI_RANGE: (f64, f64) = (1.0, 1e12);
+/// psi: P(0) = psi * I must dwarf (R^T R)^-1, which grows as 1/sigma^4 of the differenced torque,
+/// so small signals need a large psi; 1e30 stays finite in REAL (max 3.4e38) with room for the
+/// first update's products. Below 1 the prior would dominate any realistic signal.
+pub const PSI_RANGE: (f64, f64) = (1.0, 1e30);
+/// The default psi: on the paper's signal (noise variance 1e-8) the recursive estimate is then
+/// within 1e-7 of the batch IV estimate in LREAL (tests/oracle.rs).
+pub const PSI_DEFAULT: f64 = 1e10;
 /// The strictest identifier limit of any target (old Siemens tools: 24 characters).
 pub const NAME_MAX: usize = 24;
 
@@ -255,11 +261,11 @@ impl GenArgs {
                 format!("{threshold} is out of range; accepted 0 < Th <= {THRESHOLD_MAX}"),
             ));
         }
-        let psi = self.psi.unwrap_or(1e6);
+        let psi = self.psi.unwrap_or(PSI_DEFAULT);
         if !(psi >= PSI_RANGE.0 && psi <= PSI_RANGE.1) {
             return Err(err(
                 "--psi",
-                format!("{psi} is out of range; accepted 1 <= psi <= 1e12"),
+                format!("{psi} is out of range; accepted 1 <= psi <= 1e30"),
             ));
         }
         let slice = int_in("--slice", self.slice.unwrap_or(500), (1, buffer as i64))

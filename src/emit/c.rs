@@ -1,0 +1,1 @@
+//! C function blocks. Filled in by its own change.

@@ -1,0 +1,1 @@
+//! Structured Text. Filled in by its own change.
