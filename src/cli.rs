@@ -6,13 +6,23 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
+use std::fmt::Write as _;
+
+use crate::cost::cost;
+use crate::emit;
 use crate::params::{GenArgs, ParamError, RealKind};
+use crate::plan::Plan;
 use crate::simulate;
 
 /// Generates IEC 61131-3 Structured Text and C function blocks that monitor electric-cam servo
 /// mechanisms from their torque, and verifies them bit for bit against a native implementation.
 #[derive(Debug, Parser)]
-#[command(name = "camgen", version, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "camgen",
+    version,
+    args_conflicts_with_subcommands = true,
+    allow_negative_numbers = true
+)]
 pub struct Cli {
     /// What to do; with none, generate code.
     #[command(subcommand)]
@@ -25,6 +35,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// What the generated blocks cost: memory, arithmetic per sample and per call.
+    Report(ReportArgs),
     /// Run the paper's simulation (SPEC.md section 5) through the native implementation.
     Simulate(SimulateArgs),
 }
@@ -35,9 +47,33 @@ pub struct GenerateArgs {
     /// The generation parameters.
     #[command(flatten)]
     pub params: GenArgs,
+    /// What to generate.
+    #[arg(long, value_enum, default_value = "st")]
+    pub target: Target,
+    /// Write the example PROGRAM pair (two-task wiring) instead of the library.
+    #[arg(long)]
+    pub example: bool,
     /// Write to this file instead of stdout (atomically: the file appears complete or not at all).
     #[arg(short = 'o', long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+/// Output targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Target {
+    /// One portable IEC 61131-3 Structured Text file.
+    St,
+}
+
+/// `camgen report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The generation parameters.
+    #[command(flatten)]
+    pub params: GenArgs,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `camgen simulate`.
@@ -77,9 +113,8 @@ impl From<ParamError> for UsageError {
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(a)) => simulate::run_paper(&a),
-        None => Err(UsageError(
-            "code generation is not available yet; try `camgen simulate --paper`".into(),
-        )),
+        Some(Command::Report(a)) => report(&a),
+        None => generate(&cli.generate),
     };
     match result {
         Ok(text) => {
@@ -98,6 +133,74 @@ pub fn run(cli: Cli) -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
+    let plan = Plan::new(&args.params.resolve()?);
+    let text = match (args.target, args.example) {
+        (Target::St, false) => emit::st::emit_st(&plan),
+        (Target::St, true) => emit::st::emit_example(&plan),
+    }
+    .map_err(|e| UsageError(format!("internal error while rendering: {e}")))?;
+    match &args.output {
+        Some(path) => {
+            write_atomic(path, text.as_bytes())?;
+            Ok(String::new())
+        }
+        None => Ok(text),
+    }
+}
+
+fn report(args: &ReportArgs) -> Result<String, UsageError> {
+    let plan = Plan::new(&args.params.resolve()?);
+    let c = cost(&plan);
+    if args.json {
+        let mut v = serde_json::to_value(&c).map_err(|e| UsageError(e.to_string()))?;
+        v["real"] = plan.params.real.st_name().into();
+        v["slice"] = plan.params.slice.into();
+        return Ok(format!("{v}\n"));
+    }
+    let mut out = String::new();
+    let p = &plan.params;
+    let _ = writeln!(out, "camgen report: {}", emit::st::command_line(&plan));
+    let _ = writeln!(
+        out,
+        "memory ({}, bytes without alignment padding):",
+        p.real.st_name()
+    );
+    for (what, bytes) in [
+        (&plan.names.buffer, c.buffer_bytes),
+        (&plan.names.sampler, c.sampler_bytes),
+        (&plan.names.diff, c.diff_bytes),
+        (&plan.names.oriv, c.oriv_bytes),
+        (&plan.names.monitor, c.monitor_bytes),
+    ] {
+        let _ = writeln!(out, "  {what:<24} {bytes:>8}");
+    }
+    let _ = writeln!(out, "history window (D + m + 1): {}", c.history_window);
+    let _ = writeln!(
+        out,
+        "arithmetic ({}):           add      mul    div  sqrt",
+        p.real.st_name()
+    );
+    for (what, o) in [
+        ("differencer, per sample", c.diff_per_sample),
+        ("ORIV, per update", c.oriv_per_update),
+        ("end of a model", c.per_model),
+        ("worst monitor call", c.worst_monitor_call),
+    ] {
+        let _ = writeln!(
+            out,
+            "  {what:<24} {:>8} {:>8} {:>6} {:>5}",
+            o.add, o.mul, o.div, o.sqrt
+        );
+    }
+    let _ = writeln!(
+        out,
+        "worst monitor call: S = {} samples that each update, plus one model",
+        p.slice
+    );
+    Ok(out)
 }
 
 /// Writes `text` to `path` atomically: a temporary file beside it, then a rename.

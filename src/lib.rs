@@ -5,7 +5,9 @@
 //! Data flow (see DESIGN.md): argv/config -> [`params::Params`] -> [`plan::Plan`] -> native,
 //! emitters, simulator -> verify.
 
+pub mod blocks;
 pub mod cli;
+pub mod cost;
 pub mod emit;
 pub mod identify;
 pub mod names;

@@ -330,6 +330,7 @@ pub const SUFFIXES: &[&str] = &[
     "_Monitor",
     "_FastTask",
     "_SlowTask",
+    "_Buf",
 ];
 
 /// Checks the `--name` prefix and every name derived from it.

@@ -68,7 +68,7 @@ pub const MONITOR_OUTPUTS: &[&str] = &[
     "State",
     "ModelCount",
     "Model",
-    "Reference",
+    "ReferenceModel",
     "ReferenceValid",
     "Indices",
     "Nrmse",

@@ -2,4 +2,5 @@
 //! Templates print; they do not compute.
 
 pub mod c;
+pub mod literal;
 pub mod st;

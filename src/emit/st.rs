@@ -1,1 +1,336 @@
-//! Structured Text. Filled in by its own change.
+//! The plain IEC 61131-3 Structured Text file (PORTABLE_ST.md): the buffer STRUCT, then the
+//! differencer, ORIV, sampler and monitor function blocks, with a header comment.
+//!
+//! The block bodies come from `templates/st/body/`; vendor containers reuse them through
+//! [`bodies`], so the algorithm exists once per language.
+
+use askama::Template;
+
+use super::literal::st_real;
+use crate::blocks::{Block, Init, blocks};
+use crate::cost::{Ops, cost};
+use crate::params::RealKind;
+use crate::plan::{ERROR_CODES, Plan};
+
+/// A declaration section, printed.
+pub struct GroupView {
+    /// `VAR_INPUT`, `VAR CONSTANT`, ...
+    pub keyword: &'static str,
+    /// `Name : TYPE := init; (* doc *)`, aligned.
+    pub lines: Vec<String>,
+}
+
+/// A STRUCT or FUNCTION_BLOCK, printed.
+pub struct PouView {
+    /// Its name.
+    pub name: String,
+    /// One-line description.
+    pub doc: String,
+    /// Declaration sections.
+    pub groups: Vec<GroupView>,
+    /// Statement list (empty for a STRUCT).
+    pub body: String,
+}
+
+#[derive(Template)]
+#[template(path = "st/file.st", escape = "none")]
+struct FileView {
+    header: String,
+    types: Vec<PouView>,
+    blocks: Vec<PouView>,
+}
+
+#[derive(Template)]
+#[template(path = "st/header.st", escape = "none")]
+struct HeaderView {
+    name: String,
+    version: &'static str,
+    command: String,
+    real: &'static str,
+    buffer: String,
+    slice: usize,
+    params: Vec<String>,
+    derived: Vec<String>,
+    memory: Vec<String>,
+    ops: Vec<String>,
+    errors: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "st/body/diff.st", escape = "none")]
+struct DiffBody {
+    d: usize,
+    y_expr: String,
+}
+
+#[derive(Template)]
+#[template(path = "st/body/oriv.st", escape = "none")]
+struct OrivBody;
+
+#[derive(Template)]
+#[template(path = "st/body/sampler.st", escape = "none")]
+struct SamplerBody;
+
+#[derive(Template)]
+#[template(path = "st/body/monitor.st", escape = "none")]
+struct MonitorBody;
+
+/// An initial value in ST.
+pub fn st_init(init: &Init, real: RealKind) -> String {
+    match init {
+        Init::Real(x) => st_real(*x, real),
+        Init::Int(i) => i.to_string(),
+        Init::Hex(i) => format!("16#{i:04X}"),
+    }
+}
+
+/// The differencer's expression: `Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] - ...`; `a - c * t` is
+/// the same IEEE result as `a + (-c) * t`, and `+ t` as `+ 1.0 * t`.
+pub fn diff_expr(
+    plan: &Plan,
+    tau: &str,
+    real: RealKind,
+    lit: fn(f64, RealKind) -> String,
+) -> String {
+    let mut s = format!("{tau}[0]");
+    for (i, &c) in plan.binomial.iter().enumerate().skip(1) {
+        let sign = if c < 0 { '-' } else { '+' };
+        if c.abs() == 1 {
+            s.push_str(&format!(" {sign} {tau}[{i}]"));
+        } else {
+            s.push_str(&format!(
+                " {sign} {} * {tau}[{i}]",
+                lit(c.abs() as f64, real)
+            ));
+        }
+    }
+    s
+}
+
+/// The statement lists of the four function blocks, by block name, in declaration order.
+pub fn bodies(plan: &Plan) -> Result<Vec<(String, String)>, askama::Error> {
+    let real = plan.params.real;
+    let n = &plan.names;
+    Ok(vec![
+        (
+            n.diff.clone(),
+            DiffBody {
+                d: plan.d,
+                y_expr: diff_expr(plan, "Tau", real, st_real),
+            }
+            .render()?,
+        ),
+        (n.oriv.clone(), OrivBody.render()?),
+        (n.sampler.clone(), SamplerBody.render()?),
+        (n.monitor.clone(), MonitorBody.render()?),
+    ])
+}
+
+/// Declaration sections of a block, printed and aligned.
+pub fn groups(block: &Block, real: RealKind) -> Vec<GroupView> {
+    block
+        .groups
+        .iter()
+        .map(|g| {
+            let width = g.vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
+            let lines = g
+                .vars
+                .iter()
+                .map(|v| {
+                    let init = v
+                        .init
+                        .as_ref()
+                        .map(|i| format!(" := {}", st_init(i, real)))
+                        .unwrap_or_default();
+                    let decl = format!("{:width$} : {}{init};", v.name, v.ty.st(real));
+                    if v.doc.is_empty() {
+                        decl
+                    } else {
+                        format!("{decl} (* {} *)", v.doc)
+                    }
+                })
+                .collect();
+            GroupView {
+                keyword: if block.is_struct {
+                    ""
+                } else {
+                    g.section.keyword()
+                },
+                lines,
+            }
+        })
+        .collect()
+}
+
+fn ops_row(what: &str, o: &Ops) -> String {
+    format!(
+        "{what:<34} {:>6} / {:>6} / {:>4} / {:>2}   ({} in all)",
+        o.add,
+        o.mul,
+        o.div,
+        o.sqrt,
+        o.total()
+    )
+}
+
+/// The regenerate command for these parameters.
+pub fn command_line(plan: &Plan) -> String {
+    let p = &plan.params;
+    format!(
+        "camgen --order {} --q {} --poly-degree {} --buffer {} --ref-models {} --threshold {} --psi {:e} --real {} --slice {} --confirm {} --name {}",
+        p.order,
+        p.q,
+        p.diff_order + 1,
+        p.buffer,
+        p.ref_models,
+        p.threshold,
+        p.psi,
+        p.real.flag(),
+        p.slice,
+        p.confirm,
+        p.name
+    )
+}
+
+/// The header comment shared by every ST-based target.
+pub fn header(plan: &Plan) -> Result<String, askama::Error> {
+    let p = &plan.params;
+    let c = cost(plan);
+    let bl = blocks(plan);
+    let real = p.real;
+    HeaderView {
+        name: p.name.clone(),
+        version: env!("CARGO_PKG_VERSION"),
+        command: command_line(plan),
+        real: real.st_name(),
+        buffer: plan.names.buffer.clone(),
+        slice: p.slice,
+        params: vec![
+            format!("AR order n                 {}", p.order),
+            format!("extra instruments q        {}", p.q),
+            format!(
+                "cam polynomial degree d    {} (difference order D = {})",
+                p.diff_order + 1,
+                p.diff_order
+            ),
+            format!("samples per model N        {}", p.buffer),
+            format!("reference models R         {}", p.ref_models),
+            format!(
+                "NRMSE threshold Th         {} (default of the Threshold input)",
+                p.threshold
+            ),
+            format!("initial covariance psi     {:e}", p.psi),
+            format!("float type                 {}", real.st_name()),
+            format!("samples per monitor call S {}", p.slice),
+            format!("models to confirm C        {}", p.confirm),
+        ],
+        derived: vec![
+            format!("instruments m = n + q                 {}", plan.m),
+            format!("difference window D + 1               {}", plan.tau_len),
+            format!("history window of one update D + m + 1 {}", plan.window),
+        ],
+        memory: vec![
+            format!(
+                "{:<22} {:>8}  (one, shared by both tasks)",
+                bl[0].name, c.buffer_bytes
+            ),
+            format!("{:<22} {:>8}", bl[3].name, c.sampler_bytes),
+            format!(
+                "{:<22} {:>8}  (with its {} and {})",
+                bl[4].name, c.monitor_bytes, bl[1].name, bl[2].name
+            ),
+        ],
+        ops: vec![
+            ops_row("differencer, per sample", &c.diff_per_sample),
+            ops_row("ORIV, per update", &c.oriv_per_update),
+            ops_row("end of a model (indices, NRMSE)", &c.per_model),
+            ops_row(
+                &format!("worst monitor call (S = {})", p.slice),
+                &c.worst_monitor_call,
+            ),
+        ],
+        errors: ERROR_CODES
+            .iter()
+            .map(|e| format!("16#{:04X} {:<15} {}", e.code, e.name, e.meaning))
+            .collect(),
+    }
+    .render()
+}
+
+/// Every POU of the file, printed: the STRUCT types and the function blocks with bodies.
+pub fn pous(plan: &Plan) -> Result<(Vec<PouView>, Vec<PouView>), askama::Error> {
+    let real = plan.params.real;
+    let bodies = bodies(plan)?;
+    let mut types = Vec::new();
+    let mut fbs = Vec::new();
+    for b in blocks(plan) {
+        let view = PouView {
+            name: b.name.clone(),
+            doc: b.doc.clone(),
+            groups: groups(&b, real),
+            body: if b.is_struct {
+                String::new()
+            } else {
+                bodies
+                    .iter()
+                    .find(|(name, _)| *name == b.name)
+                    .map(|(_, body)| body.clone())
+                    .unwrap_or_default()
+            },
+        };
+        if b.is_struct {
+            types.push(view);
+        } else {
+            fbs.push(view);
+        }
+    }
+    Ok((types, fbs))
+}
+
+/// The whole `.st` file.
+pub fn emit_st(plan: &Plan) -> Result<String, askama::Error> {
+    let (types, blocks) = pous(plan)?;
+    let mut text = FileView {
+        header: header(plan)?,
+        types,
+        blocks,
+    }
+    .render()?;
+    text.push('\n');
+    Ok(text)
+}
+
+#[derive(Template)]
+#[template(path = "st/example.st", escape = "none")]
+struct ExampleView<'a> {
+    name: &'a str,
+    version: &'static str,
+    command: String,
+    real: &'static str,
+    global_buffer: String,
+    buffer: &'a str,
+    sampler: &'a str,
+    monitor: &'a str,
+    fast_task: &'a str,
+    slow_task: &'a str,
+}
+
+/// The example PROGRAM pair showing the two-task wiring (a separate file: it declares a global).
+pub fn emit_example(plan: &Plan) -> Result<String, askama::Error> {
+    let n = &plan.names;
+    let mut text = ExampleView {
+        name: &plan.params.name,
+        version: env!("CARGO_PKG_VERSION"),
+        command: command_line(plan),
+        real: plan.params.real.st_name(),
+        global_buffer: format!("{}_Buf", plan.params.name),
+        buffer: &n.buffer,
+        sampler: &n.sampler,
+        monitor: &n.monitor,
+        fast_task: &n.fast_task,
+        slow_task: &n.slow_task,
+    }
+    .render()?;
+    text.push('\n');
+    Ok(text)
+}

@@ -334,7 +334,7 @@ impl<F: Real> Dump for Monitor<F> {
         out.push((format!("{prefix}State"), i(self.state)));
         out.push((format!("{prefix}ModelCount"), self.model_count as u64));
         arr(out, "Model", &self.model);
-        arr(out, "Reference", &self.reference);
+        arr(out, "ReferenceModel", &self.reference);
         out.push((format!("{prefix}ReferenceValid"), b(self.reference_valid)));
         arr(out, "Indices", &self.indices);
         out.push((format!("{prefix}Nrmse"), self.nrmse.bits()));

@@ -192,13 +192,13 @@ impl<F: Real> Dump for Oriv<F> {
         }
         out.push((format!("{prefix}Run"), self.run as i64 as u64));
         for (idx, v) in self.p.iter().enumerate() {
-            out.push((format!("{prefix}P[{},{}]", idx / n, idx % n), v.bits()));
+            out.push((format!("{prefix}Cov[{},{}]", idx / n, idx % n), v.bits()));
         }
         for (idx, v) in self.r.iter().enumerate() {
-            out.push((format!("{prefix}R[{},{}]", idx / n, idx % n), v.bits()));
+            out.push((format!("{prefix}Rzphi[{},{}]", idx / n, idx % n), v.bits()));
         }
         for (i, v) in self.rho.iter().enumerate() {
-            out.push((format!("{prefix}Rho[{i}]"), v.bits()));
+            out.push((format!("{prefix}Rzy[{i}]"), v.bits()));
         }
     }
 }

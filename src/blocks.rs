@@ -1,0 +1,666 @@
+//! The generated blocks' declarations as data: every type, variable, section and initial value,
+//! built once from [`Plan`]. The ST and C emitters and every vendor container print these; the
+//! memory figures of `camgen report` are summed from them.
+
+use crate::params::RealKind;
+use crate::plan::{ERR_NONE, ERROR_CODES, Plan, STATE_DISABLED, STATE_LEARNING, STATE_MONITORING};
+
+/// A variable's type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ty {
+    /// BOOL.
+    Bool,
+    /// DINT (32-bit signed).
+    Dint,
+    /// UDINT (32-bit unsigned).
+    Udint,
+    /// REAL or LREAL, per `--real`.
+    Real,
+    /// ARRAY[0..d0-1, 0..d1-1, ...] OF element.
+    Array(Vec<usize>, Box<Ty>),
+    /// A generated STRUCT or FB, by its name.
+    Named(String, usize),
+}
+
+impl Ty {
+    /// Bytes, without alignment padding.
+    pub fn bytes(&self, real: RealKind) -> usize {
+        match self {
+            Ty::Bool => 1,
+            Ty::Dint | Ty::Udint => 4,
+            Ty::Real => real.bytes(),
+            Ty::Array(dims, el) => dims.iter().product::<usize>() * el.bytes(real),
+            Ty::Named(_, bytes) => *bytes,
+        }
+    }
+
+    /// The IEC spelling, e.g. `ARRAY[0..1, 0..9999] OF LREAL`.
+    pub fn st(&self, real: RealKind) -> String {
+        match self {
+            Ty::Bool => "BOOL".into(),
+            Ty::Dint => "DINT".into(),
+            Ty::Udint => "UDINT".into(),
+            Ty::Real => real.st_name().into(),
+            Ty::Array(dims, el) => {
+                let ranges: Vec<String> = dims.iter().map(|d| format!("0..{}", d - 1)).collect();
+                format!("ARRAY[{}] OF {}", ranges.join(", "), el.st(real))
+            }
+            Ty::Named(name, _) => name.clone(),
+        }
+    }
+}
+
+/// Which declaration section a variable is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// VAR_INPUT
+    Input,
+    /// VAR_OUTPUT
+    Output,
+    /// VAR_IN_OUT
+    InOut,
+    /// VAR RETAIN
+    Retain,
+    /// VAR
+    Local,
+    /// VAR_TEMP (not part of the instance state)
+    Temp,
+    /// VAR CONSTANT
+    Constant,
+}
+
+impl Section {
+    /// The IEC keyword(s) opening the section.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Section::Input => "VAR_INPUT",
+            Section::Output => "VAR_OUTPUT",
+            Section::InOut => "VAR_IN_OUT",
+            Section::Retain => "VAR RETAIN",
+            Section::Local => "VAR",
+            Section::Temp => "VAR_TEMP",
+            Section::Constant => "VAR CONSTANT",
+        }
+    }
+}
+
+/// One declared variable (or STRUCT field).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Var {
+    /// The name.
+    pub name: String,
+    /// The type.
+    pub ty: Ty,
+    /// The initial value, already a literal of the target language (ST spelling).
+    pub init: Option<Init>,
+    /// What it is, for the comment beside it.
+    pub doc: String,
+}
+
+/// An initial value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Init {
+    /// A real literal (value as f64; printed per target and `--real`).
+    Real(f64),
+    /// An integer literal.
+    Int(i64),
+    /// An integer literal printed in hex (error codes: `16#8101`).
+    Hex(i64),
+}
+
+/// A group of variables under one section keyword.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group {
+    /// The section.
+    pub section: Section,
+    /// Its variables, in declaration order.
+    pub vars: Vec<Var>,
+}
+
+/// A STRUCT type or a FUNCTION_BLOCK.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Block {
+    /// Its name.
+    pub name: String,
+    /// TRUE for a STRUCT type, FALSE for a FUNCTION_BLOCK.
+    pub is_struct: bool,
+    /// What it does (one line).
+    pub doc: String,
+    /// Declaration groups in order (a STRUCT has one Local group of fields).
+    pub groups: Vec<Group>,
+}
+
+impl Block {
+    /// Bytes of one instance: every variable that is not a constant or temporary.
+    pub fn bytes(&self, real: RealKind) -> usize {
+        self.groups
+            .iter()
+            .filter(|g| {
+                !matches!(
+                    g.section,
+                    Section::Temp | Section::Constant | Section::InOut
+                )
+            })
+            .flat_map(|g| &g.vars)
+            .map(|v| v.ty.bytes(real))
+            .sum::<usize>()
+            + self
+                .groups
+                .iter()
+                .filter(|g| g.section == Section::InOut)
+                .map(|g| g.vars.len() * POINTER_BYTES)
+                .sum::<usize>()
+    }
+
+    /// Every variable with its section, in declaration order.
+    pub fn vars(&self) -> impl Iterator<Item = (Section, &Var)> {
+        self.groups
+            .iter()
+            .flat_map(|g| g.vars.iter().map(move |v| (g.section, v)))
+    }
+}
+
+/// A VAR_IN_OUT is passed by reference: counted as a 64-bit pointer.
+pub const POINTER_BYTES: usize = 8;
+
+fn var(name: &str, ty: Ty, doc: &str) -> Var {
+    Var {
+        name: name.into(),
+        ty,
+        init: None,
+        doc: doc.into(),
+    }
+}
+
+fn konst(name: &str, ty: Ty, init: Init, doc: &str) -> Var {
+    Var {
+        name: name.into(),
+        ty,
+        init: Some(init),
+        doc: doc.into(),
+    }
+}
+
+fn arr(len: usize, el: Ty) -> Ty {
+    Ty::Array(vec![len], Box::new(el))
+}
+
+fn mat(rows: usize, cols: usize, el: Ty) -> Ty {
+    Ty::Array(vec![rows, cols], Box::new(el))
+}
+
+fn group(section: Section, vars: Vec<Var>) -> Group {
+    Group { section, vars }
+}
+
+/// The largest finite value of the float type: the finiteness test is `ABS(x) <= MAX_VALUE`.
+pub fn max_value(real: RealKind) -> f64 {
+    match real {
+        RealKind::Lreal => f64::MAX,
+        RealKind::Real => f32::MAX as f64,
+    }
+}
+
+/// All generated types and blocks in declaration order: buffer, differencer, ORIV, sampler,
+/// monitor.
+pub fn blocks(plan: &Plan) -> Vec<Block> {
+    let p = &plan.params;
+    let (n, m, nb) = (plan.n, plan.m, p.buffer);
+    let names = &plan.names;
+    let real = p.real;
+    let max = || {
+        konst(
+            "MAX_VALUE",
+            Ty::Real,
+            Init::Real(max_value(real)),
+            "largest finite value: ABS(x) <= MAX_VALUE is FALSE for NaN and infinities",
+        )
+    };
+    let count_max = || {
+        konst(
+            "COUNT_MAX",
+            Ty::Udint,
+            Init::Int(u32::MAX as i64),
+            "counters saturate here instead of wrapping",
+        )
+    };
+    let buffer_size = || {
+        konst(
+            "BUFFER_SIZE",
+            Ty::Dint,
+            Init::Int(nb as i64),
+            "samples per bank (N)",
+        )
+    };
+    let order = || konst("ORDER", Ty::Dint, Init::Int(n as i64), "AR order n");
+
+    let buffer = Block {
+        name: names.buffer.clone(),
+        is_struct: true,
+        doc: "double buffer: the sampler fills one bank while the monitor processes the other"
+            .into(),
+        groups: vec![group(
+            Section::Local,
+            vec![
+                var(
+                    "Sample",
+                    mat(2, nb, Ty::Real),
+                    "torque samples of each bank",
+                ),
+                var(
+                    "Boundary",
+                    mat(2, nb, Ty::Bool),
+                    "TRUE on the first sample of a cam segment",
+                ),
+                var(
+                    "Full",
+                    arr(2, Ty::Bool),
+                    "TRUE: the bank is complete and belongs to the monitor",
+                ),
+                var(
+                    "Overruns",
+                    Ty::Udint,
+                    "times the sampler found the next bank still in use",
+                ),
+                var(
+                    "Dropped",
+                    Ty::Udint,
+                    "samples dropped while waiting for the monitor",
+                ),
+            ],
+        )],
+    };
+    let buffer_bytes = buffer.bytes(real);
+
+    let diff = Block {
+        name: names.diff.clone(),
+        is_struct: false,
+        doc: format!(
+            "difference of order {}: removes the cam's polynomial torque",
+            plan.d
+        ),
+        groups: vec![
+            group(
+                Section::Input,
+                vec![
+                    var("X", Ty::Real, "torque sample"),
+                    var(
+                        "Boundary",
+                        Ty::Bool,
+                        "TRUE on the first sample of a segment or buffer",
+                    ),
+                ],
+            ),
+            group(
+                Section::Output,
+                vec![
+                    var("Y", Ty::Real, "the difference (0.0 while not valid)"),
+                    var("Valid", Ty::Bool, "Y spans D + 1 samples of one segment"),
+                ],
+            ),
+            group(
+                Section::Constant,
+                vec![konst(
+                    "WINDOW",
+                    Ty::Dint,
+                    Init::Int(plan.tau_len as i64),
+                    "samples in one difference (D + 1)",
+                )],
+            ),
+            group(
+                Section::Local,
+                vec![
+                    var(
+                        "Tau",
+                        arr(plan.tau_len, Ty::Real),
+                        "torque history, Tau[0] newest",
+                    ),
+                    var(
+                        "Run",
+                        Ty::Dint,
+                        "samples since the segment started, up to WINDOW",
+                    ),
+                ],
+            ),
+            group(Section::Temp, vec![var("i", Ty::Dint, "loop index")]),
+        ],
+    };
+    let diff_bytes = diff.bytes(real);
+
+    let oriv = Block {
+        name: names.oriv.clone(),
+        is_struct: false,
+        doc: format!(
+            "ORIV estimator (Friedlander 1984): AR({n}) with {m} instruments, 2x2 inverse only"
+        ),
+        groups: vec![
+            group(
+                Section::Input,
+                vec![
+                    var(
+                        "Restart",
+                        Ty::Bool,
+                        "TRUE: start a new estimate with this call",
+                    ),
+                    var("Y", Ty::Real, "differenced torque"),
+                    var("Valid", Ty::Bool, "Y is valid"),
+                ],
+            ),
+            group(
+                Section::Output,
+                vec![
+                    var("Theta", arr(n, Ty::Real), "estimate [a1 .. an]"),
+                    var("Updates", Ty::Udint, "updates since the restart"),
+                    var(
+                        "Fault",
+                        Ty::Bool,
+                        "det(S) was zero or not finite; no updates until restart",
+                    ),
+                ],
+            ),
+            group(
+                Section::Constant,
+                vec![
+                    order(),
+                    konst(
+                        "INSTRUMENTS",
+                        Ty::Dint,
+                        Init::Int(m as i64),
+                        "instruments m = n + q",
+                    ),
+                    konst(
+                        "WINDOW",
+                        Ty::Dint,
+                        Init::Int(plan.window as i64),
+                        "differences one update needs (D + m + 1)",
+                    ),
+                    konst(
+                        "LAG",
+                        Ty::Dint,
+                        Init::Int(plan.lag as i64),
+                        "lag of the first instrument (D + 1)",
+                    ),
+                    konst(
+                        "PSI",
+                        Ty::Real,
+                        Init::Real(p.psi),
+                        "initial covariance P(0) = PSI * I",
+                    ),
+                    max(),
+                ],
+            ),
+            group(
+                Section::Local,
+                vec![
+                    var(
+                        "History",
+                        arr(plan.window, Ty::Real),
+                        "y(t) .. y(t - D - m), History[0] newest",
+                    ),
+                    var(
+                        "Run",
+                        Ty::Dint,
+                        "consecutive valid differences, up to WINDOW",
+                    ),
+                    var("Cov", mat(n, n, Ty::Real), "covariance P"),
+                    var("Rzphi", mat(m, n, Ty::Real), "R = sum z phi^T"),
+                    var("Rzy", arr(m, Ty::Real), "rho = sum z y"),
+                ],
+            ),
+            group(
+                Section::Temp,
+                vec![
+                    var(
+                        "Phi",
+                        arr(n, Ty::Real),
+                        "regressor phi = -[y(t-1) .. y(t-n)]",
+                    ),
+                    var(
+                        "Z",
+                        arr(m, Ty::Real),
+                        "instruments z = -[y(t-D-1) .. y(t-D-m)]",
+                    ),
+                    var("Eta", arr(n, Ty::Real), "eta = R^T z"),
+                    var("Pe", arr(n, Ty::Real), "P eta"),
+                    var("Pp", arr(n, Ty::Real), "P phi"),
+                    var("Ep", arr(n, Ty::Real), "eta^T P"),
+                    var("Fp", arr(n, Ty::Real), "phi^T P"),
+                    var("K0", arr(n, Ty::Real), "gain K, first column"),
+                    var("K1", arr(n, Ty::Real), "gain K, second column"),
+                    var("Zz", Ty::Real, "z^T z"),
+                    var("Zr", Ty::Real, "z^T rho"),
+                    var("S11", Ty::Real, "S = Lambda + Phi^T P Phi"),
+                    var("S12", Ty::Real, ""),
+                    var("S21", Ty::Real, ""),
+                    var("S22", Ty::Real, ""),
+                    var("Det", Ty::Real, "det(S)"),
+                    var("I11", Ty::Real, "S^-1"),
+                    var("I12", Ty::Real, ""),
+                    var("I21", Ty::Real, ""),
+                    var("I22", Ty::Real, ""),
+                    var("E0", Ty::Real, "v - Phi^T theta"),
+                    var("E1", Ty::Real, ""),
+                    var("Acc", Ty::Real, "sums"),
+                    var("Acc2", Ty::Real, ""),
+                    var("i", Ty::Dint, "loop indices"),
+                    var("j", Ty::Dint, ""),
+                    var("k", Ty::Dint, ""),
+                ],
+            ),
+        ],
+    };
+    let oriv_bytes = oriv.bytes(real);
+
+    let buf_ref = || {
+        var(
+            "Buf",
+            Ty::Named(names.buffer.clone(), buffer_bytes),
+            "the double buffer shared with the monitor",
+        )
+    };
+    let sampler = Block {
+        name: names.sampler.clone(),
+        is_struct: false,
+        doc: "fast task: one call per torque sample; never waits, never drops a sample silently"
+            .into(),
+        groups: vec![
+            group(Section::InOut, vec![buf_ref()]),
+            group(
+                Section::Input,
+                vec![
+                    var(
+                        "Enable",
+                        Ty::Bool,
+                        "TRUE: sample; FALSE: the current bank restarts",
+                    ),
+                    var("Torque", Ty::Real, "slave motor torque"),
+                    var(
+                        "Boundary",
+                        Ty::Bool,
+                        "TRUE on the first sample of a new cam segment (FALSE if unwired)",
+                    ),
+                ],
+            ),
+            group(
+                Section::Output,
+                vec![var(
+                    "Overrun",
+                    Ty::Bool,
+                    "TRUE while samples are dropped (the monitor is behind)",
+                )],
+            ),
+            group(Section::Constant, vec![buffer_size(), count_max()]),
+            group(
+                Section::Local,
+                vec![
+                    var("Bank", Ty::Dint, "bank being written"),
+                    var("Pos", Ty::Dint, "next index in that bank"),
+                ],
+            ),
+        ],
+    };
+
+    let mut err_consts = vec![konst(
+        "ERR_NONE",
+        Ty::Dint,
+        Init::Int(ERR_NONE as i64),
+        "no error",
+    )];
+    err_consts.extend(
+        ERROR_CODES
+            .iter()
+            .map(|e| konst(e.name, Ty::Dint, Init::Hex(e.code as i64), e.meaning)),
+    );
+    let mut constants = vec![
+        buffer_size(),
+        konst(
+            "SLICE",
+            Ty::Dint,
+            Init::Int(p.slice as i64),
+            "samples processed per call at most",
+        ),
+        order(),
+        konst(
+            "REF_MODELS",
+            Ty::Dint,
+            Init::Int(p.ref_models as i64),
+            "healthy models averaged into the reference",
+        ),
+        konst(
+            "REF_MODELS_REAL",
+            Ty::Real,
+            Init::Real(p.ref_models as f64),
+            "REF_MODELS as a real, for the mean",
+        ),
+        konst(
+            "CONFIRM",
+            Ty::Dint,
+            Init::Int(p.confirm as i64),
+            "consecutive models above Threshold that latch the fault",
+        ),
+        konst(
+            "STATE_DISABLED",
+            Ty::Dint,
+            Init::Int(STATE_DISABLED as i64),
+            "State: Enable is FALSE",
+        ),
+        konst(
+            "STATE_LEARNING",
+            Ty::Dint,
+            Init::Int(STATE_LEARNING as i64),
+            "State: learning the reference",
+        ),
+        konst(
+            "STATE_MONITORING",
+            Ty::Dint,
+            Init::Int(STATE_MONITORING as i64),
+            "State: comparing models with the reference",
+        ),
+    ];
+    constants.extend(err_consts);
+    constants.push(count_max());
+    constants.push(max());
+    let threshold = Var {
+        init: Some(Init::Real(p.threshold)),
+        ..var(
+            "Threshold",
+            Ty::Real,
+            "NRMSE above which a model counts as faulty (> 0)",
+        )
+    };
+    let monitor = Block {
+        name: names.monitor.clone(),
+        is_struct: false,
+        doc: "slow task: one model per buffer, reference learning, NRMSE against the reference, latched fault".into(),
+        groups: vec![
+            group(Section::InOut, vec![buf_ref()]),
+            group(Section::Input, vec![
+                var("Enable", Ty::Bool, "TRUE: monitor; FALSE: outputs reset, processing restarts at the bank's start"),
+                threshold,
+                var("Acknowledge", Ty::Bool, "rising edge: clears the latched fault"),
+                var("Relearn", Ty::Bool, "rising edge: learns a new reference from the next REF_MODELS models"),
+                var("LoadReference", Ty::Bool, "rising edge: takes ExtReference as the reference"),
+                var("ExtReference", arr(n, Ty::Real), "a stored reference model [a1 .. an]"),
+            ]),
+            group(Section::Output, vec![
+                var("Valid", Ty::Bool, "outputs usable: enabled, no error, at least one model"),
+                var("Busy", Ty::Bool, "enabled and working"),
+                var("Error", Ty::Bool, "an error is present, see ErrorID"),
+                var("ErrorID", Ty::Dint, "error code, one of the ERR_ constants; 0 when none"),
+                var("State", Ty::Dint, "STATE_DISABLED, STATE_LEARNING or STATE_MONITORING"),
+                var("ModelCount", Ty::Udint, "models identified since start"),
+                var("Model", arr(n, Ty::Real), "the last model [a1 .. an]"),
+                var("ReferenceModel", arr(n, Ty::Real), "the reference model [a1 .. an]"),
+                var("ReferenceValid", Ty::Bool, "the reference is complete"),
+                var("Indices", arr(n, Ty::Real), "per coefficient |a_i - ref_i| / |ref_i| of the last model"),
+                var("Nrmse", Ty::Real, "||Model - Reference|| / ||Reference|| of the last model"),
+                var("Fault", Ty::Bool, "latched: CONFIRM consecutive models had Nrmse > Threshold"),
+                var("Overruns", Ty::Udint, "times the sampler had to drop samples"),
+                var("Dropped", Ty::Udint, "samples dropped"),
+                var("Updates", Ty::Udint, "ORIV updates in the last model"),
+            ]),
+            group(Section::Constant, constants),
+            group(Section::Retain, vec![
+                var("RefModel", arr(n, Ty::Real), "the reference, kept over a power cycle"),
+                var("RefSum", arr(n, Ty::Real), "sum of the learning models so far"),
+                var("RefCount", Ty::Dint, "learning models so far"),
+                var("RefValid", Ty::Bool, "the reference is complete"),
+                var("Latched", Ty::Bool, "the latched fault"),
+            ]),
+            group(Section::Local, vec![
+                var("Diff", Ty::Named(names.diff.clone(), diff_bytes), "the differencer"),
+                var("Oriv", Ty::Named(names.oriv.clone(), oriv_bytes), "the estimator"),
+                var("Bank", Ty::Dint, "bank being processed"),
+                var("Pos", Ty::Dint, "next sample of that bank"),
+                var("Above", Ty::Dint, "consecutive models above Threshold, up to CONFIRM"),
+                var("ErrorCode", Ty::Dint, "the current error"),
+                var("AckPrev", Ty::Bool, "Acknowledge in the previous call"),
+                var("RelearnPrev", Ty::Bool, "Relearn in the previous call"),
+                var("LoadPrev", Ty::Bool, "LoadReference in the previous call"),
+            ]),
+            group(Section::Temp, vec![
+                var("Processed", Ty::Dint, "samples processed in this call"),
+                var("Torque", Ty::Real, "the sample being processed"),
+                var("Release", Ty::Bool, "the bank is done with"),
+                var("Good", Ty::Bool, "a vector passed its check"),
+                var("Delta", Ty::Real, "Model[i] - RefModel[i]"),
+                var("Num", Ty::Real, "||Model - Reference||^2"),
+                var("Den", Ty::Real, "||Reference||^2"),
+                var("i", Ty::Dint, "loop index"),
+            ]),
+        ],
+    };
+    vec![buffer, diff, oriv, sampler, monitor]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::names::check_identifier;
+    use crate::params::Params;
+
+    #[test]
+    fn every_declared_name_is_portable_and_unique_per_block() {
+        let plan = Plan::new(&Params::defaults());
+        for b in blocks(&plan) {
+            let mut seen = std::collections::HashSet::new();
+            for (_, v) in b.vars() {
+                check_identifier(&v.name).unwrap_or_else(|e| panic!("{}.{}: {e}", b.name, v.name));
+                assert!(
+                    seen.insert(v.name.to_ascii_uppercase()),
+                    "{}.{} twice",
+                    b.name,
+                    v.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn memory_of_the_default_buffer() {
+        let plan = Plan::new(&Params::defaults());
+        let b = &blocks(&plan)[0];
+        // Two banks of 10000 LREAL samples and BOOL flags, two flags, two UDINT counters.
+        assert_eq!(b.bytes(RealKind::Lreal), 2 * 10_000 * 9 + 2 + 8);
+    }
+}

@@ -1,0 +1,175 @@
+//! What the generated blocks cost, from the plan: memory per instance and arithmetic operations,
+//! counted from the canonical operation order (module docs of [`crate::native`]). A sign change
+//! (`-x`) is not counted: it flips a bit. Comparisons and integer bookkeeping are not counted.
+
+use serde::Serialize;
+
+use crate::blocks::blocks;
+use crate::plan::Plan;
+
+/// Floating-point operations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Ops {
+    /// Additions and subtractions.
+    pub add: usize,
+    /// Multiplications.
+    pub mul: usize,
+    /// Divisions.
+    pub div: usize,
+    /// Square roots.
+    pub sqrt: usize,
+}
+
+impl Ops {
+    /// All operations.
+    pub fn total(&self) -> usize {
+        self.add + self.mul + self.div + self.sqrt
+    }
+    fn plus(self, o: Ops) -> Ops {
+        Ops {
+            add: self.add + o.add,
+            mul: self.mul + o.mul,
+            div: self.div + o.div,
+            sqrt: self.sqrt + o.sqrt,
+        }
+    }
+    fn times(self, k: usize) -> Ops {
+        Ops {
+            add: self.add * k,
+            mul: self.mul * k,
+            div: self.div * k,
+            sqrt: self.sqrt * k,
+        }
+    }
+}
+
+/// The cost report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Cost {
+    /// Bytes of one buffer (both banks).
+    pub buffer_bytes: usize,
+    /// Bytes of one sampler instance.
+    pub sampler_bytes: usize,
+    /// Bytes of one differencer instance.
+    pub diff_bytes: usize,
+    /// Bytes of one ORIV instance.
+    pub oriv_bytes: usize,
+    /// Bytes of one monitor instance (including its differencer and ORIV).
+    pub monitor_bytes: usize,
+    /// Differences one ORIV update looks back over (D + m + 1).
+    pub history_window: usize,
+    /// Per sample in the differencer.
+    pub diff_per_sample: Ops,
+    /// Per ORIV update.
+    pub oriv_per_update: Ops,
+    /// At the end of a model while monitoring (indices and NRMSE).
+    pub per_model: Ops,
+    /// The worst case of one monitor call: SLICE samples that each update, and one model.
+    pub worst_monitor_call: Ops,
+}
+
+/// Differencer, one valid sample: `Tau[0] + c1*Tau[1] + ...`; a coefficient of magnitude 1 needs
+/// no multiplication.
+pub fn diff_per_sample(plan: &Plan) -> Ops {
+    Ops {
+        add: plan.d,
+        mul: plan.binomial[1..].iter().filter(|c| c.abs() != 1).count(),
+        ..Ops::default()
+    }
+}
+
+/// One ORIV update, steps 6 to 17 of the canonical order.
+pub fn oriv_per_update(plan: &Plan) -> Ops {
+    let (n, m) = (plan.n, plan.m);
+    let sum = |terms: usize| Ops {
+        add: terms,
+        mul: terms,
+        ..Ops::default()
+    };
+    let adds = |k: usize| Ops {
+        add: k,
+        ..Ops::default()
+    };
+    let muls = |k: usize| Ops {
+        mul: k,
+        ..Ops::default()
+    };
+    [
+        sum(2 * m),            // 6: zz, zr
+        sum(n * m),            // 7: eta
+        sum(2 * n * n),        // 8: pe, pp
+        sum(4 * n),            // 9: the four entries of Phi^T P Phi
+        adds(3),               // 9: Lambda
+        muls(2).plus(adds(1)), // 10: det
+        Ops {
+            div: 4,
+            ..Ops::default()
+        }, // 11: S^-1
+        muls(4 * n).plus(adds(2 * n)), // 12: K
+        sum(2 * n).plus(adds(2)), // 13: residuals
+        muls(2 * n).plus(adds(2 * n)), // 14: theta
+        sum(2 * n * n),        // 15: ep, fp
+        muls(2 * n * n).plus(adds(2 * n * n)), // 16: P
+        muls(n * m + m).plus(adds(n * m + m)), // 17: R, rho
+    ]
+    .into_iter()
+    .fold(Ops::default(), Ops::plus)
+}
+
+/// The end of one model while monitoring: indices, NRMSE.
+pub fn per_model(plan: &Plan) -> Ops {
+    let n = plan.n;
+    Ops {
+        add: 3 * n,
+        mul: 2 * n,
+        div: n + 1,
+        sqrt: 1,
+    }
+}
+
+/// The whole report.
+pub fn cost(plan: &Plan) -> Cost {
+    let b = blocks(plan);
+    let real = plan.params.real;
+    let bytes = |i: usize| b[i].bytes(real);
+    let per_sample = diff_per_sample(plan).plus(oriv_per_update(plan));
+    Cost {
+        buffer_bytes: bytes(0),
+        diff_bytes: bytes(1),
+        oriv_bytes: bytes(2),
+        sampler_bytes: bytes(3),
+        monitor_bytes: bytes(4),
+        history_window: plan.window,
+        diff_per_sample: diff_per_sample(plan),
+        oriv_per_update: oriv_per_update(plan),
+        per_model: per_model(plan),
+        worst_monitor_call: per_sample.times(plan.params.slice).plus(per_model(plan)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn default_counts() {
+        let plan = Plan::new(&Params::defaults());
+        // 1 - 4 + 6 - 4 + 1: four additions, two multiplications (by 4 and 6 and 4: three).
+        assert_eq!(
+            diff_per_sample(&plan),
+            Ops {
+                add: 4,
+                mul: 3,
+                div: 0,
+                sqrt: 0
+            }
+        );
+        let o = oriv_per_update(&plan);
+        // n = 2, m = 8: mul = 3m + 2nm + 6n^2 + 12n + 2, add = 3m + 2nm + 6n^2 + 10n + 6.
+        assert_eq!(
+            (o.mul, o.add, o.div),
+            (24 + 32 + 24 + 24 + 2, 24 + 32 + 24 + 20 + 6, 4)
+        );
+    }
+}

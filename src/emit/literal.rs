@@ -1,0 +1,82 @@
+//! Literals in shortest round-trip form: the fewest digits that read back to the same bits.
+
+use crate::params::RealKind;
+
+/// The shortest round-trip digits of `x` rounded to the float type, as `(mantissa, exponent)`
+/// with a decimal point always in the mantissa: 0.1 -> ("0.1", None), 1e-8 -> ("1.0", Some(-8)).
+fn parts(x: f64, real: RealKind) -> (String, Option<i32>) {
+    // Rust's `{:?}` prints the shortest representation that round-trips for the type.
+    let s = match real {
+        RealKind::Lreal => format!("{x:?}"),
+        RealKind::Real => format!("{:?}", x as f32),
+    };
+    let (mant, exp) = match s.split_once('e') {
+        Some((m, e)) => (m.to_string(), Some(e.parse().expect("an exponent"))),
+        None => (s, None),
+    };
+    let mant = if mant.contains('.') {
+        mant
+    } else {
+        format!("{mant}.0")
+    };
+    (mant, exp)
+}
+
+/// An IEC real literal: `0.1`, `1.0E-8`, `1.7976931348623157E308`.
+pub fn st_real(x: f64, real: RealKind) -> String {
+    match parts(x, real) {
+        (m, Some(e)) => format!("{m}E{e}"),
+        (m, None) => m,
+    }
+}
+
+/// A C floating literal: `0.1`, `1.0e-8`; with an `f` suffix for float.
+pub fn c_real(x: f64, real: RealKind) -> String {
+    let suffix = match real {
+        RealKind::Lreal => "",
+        RealKind::Real => "f",
+    };
+    match parts(x, real) {
+        (m, Some(e)) => format!("{m}e{e}{suffix}"),
+        (m, None) => format!("{m}{suffix}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shortest_and_always_with_a_point() {
+        assert_eq!(st_real(0.1, RealKind::Lreal), "0.1");
+        assert_eq!(st_real(4.0, RealKind::Lreal), "4.0");
+        assert_eq!(st_real(1e-8, RealKind::Lreal), "1.0E-8");
+        assert_eq!(st_real(1e10, RealKind::Lreal), "10000000000.0");
+        assert_eq!(st_real(f64::MAX, RealKind::Lreal), "1.7976931348623157E308");
+        assert_eq!(st_real(f32::MAX as f64, RealKind::Real), "3.4028235E38");
+        assert_eq!(st_real(0.1, RealKind::Real), "0.1");
+        assert_eq!(c_real(0.1, RealKind::Real), "0.1f");
+        assert_eq!(c_real(1e-8, RealKind::Lreal), "1.0e-8");
+    }
+
+    #[test]
+    fn round_trips_bit_for_bit() {
+        let mut x: u64 = 0x9e3779b97f4a7c15;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x);
+            if !v.is_finite() {
+                continue;
+            }
+            let s = st_real(v, RealKind::Lreal).replace('E', "e");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+            let f = f32::from_bits(x as u32);
+            if f.is_finite() {
+                let s = st_real(f as f64, RealKind::Real).replace('E', "e");
+                assert_eq!(s.parse::<f32>().unwrap().to_bits(), f.to_bits(), "{s}");
+            }
+        }
+    }
+}

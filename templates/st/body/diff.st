@@ -1,0 +1,17 @@
+(* Shift the torque history; Tau[0] is the newest sample. *)
+FOR i := WINDOW - 1 TO 1 BY -1 DO
+    Tau[i] := Tau[i - 1];
+END_FOR;
+Tau[0] := X;
+IF Boundary THEN
+    Run := 1;
+ELSIF Run < WINDOW THEN
+    Run := Run + 1;
+END_IF;
+Valid := Run = WINDOW;
+IF Valid THEN
+    (* (1 - z^-1)^{{ d }} tau(t), left to right *)
+    Y := {{ y_expr }};
+ELSE
+    Y := 0.0;
+END_IF;

@@ -1,0 +1,51 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use camgen::params::{GenArgs, Params, RealKind};
+
+/// The golden configuration grid (n, q, d) of the ST, C and vendor targets.
+pub const GRID: [(i64, i64, i64); 5] = [(2, 6, 5), (2, 2, 5), (1, 0, 3), (3, 4, 7), (4, 8, 5)];
+
+/// Parameters for a grid point.
+pub fn grid_params(n: i64, q: i64, d: i64, real: RealKind) -> Params {
+    GenArgs {
+        order: Some(n),
+        q: Some(q),
+        poly_degree: Some(d),
+        real: Some(real),
+        ..Default::default()
+    }
+    .resolve()
+    .unwrap()
+}
+
+/// The snapshot name of a grid point, e.g. `n2_q6_d5_lreal`.
+pub fn grid_name(n: i64, q: i64, d: i64, real: RealKind) -> String {
+    format!("n{n}_q{q}_d{d}_{}", real.flag())
+}
+
+/// Every configuration with a golden file: the grid in LREAL and the default in REAL.
+pub fn golden_configs() -> Vec<(String, Params)> {
+    let mut v: Vec<(String, Params)> = GRID
+        .iter()
+        .map(|&(n, q, d)| {
+            (
+                grid_name(n, q, d, RealKind::Lreal),
+                grid_params(n, q, d, RealKind::Lreal),
+            )
+        })
+        .collect();
+    v.push((
+        grid_name(2, 6, 5, RealKind::Real),
+        grid_params(2, 6, 5, RealKind::Real),
+    ));
+    v
+}
+
+/// Replaces camgen's version in generated text, so a version bump alone does not churn goldens.
+pub fn redact_version(text: &str) -> String {
+    text.replace(
+        &format!("camgen {}", env!("CARGO_PKG_VERSION")),
+        "camgen [VERSION]",
+    )
+}

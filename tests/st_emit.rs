@@ -1,0 +1,72 @@
+//! Golden snapshots of the emitted Structured Text, and its determinism.
+
+mod common;
+
+use camgen::emit::st::{emit_example, emit_st};
+use camgen::params::Params;
+use camgen::plan::Plan;
+
+#[test]
+fn golden_st_files() {
+    for (name, params) in common::golden_configs() {
+        let text = emit_st(&Plan::new(&params)).unwrap();
+        insta::with_settings!({
+            snapshot_path => "../golden",
+            prepend_module_to_snapshot => false,
+        }, {
+            insta::assert_snapshot!(format!("st_{name}"), common::redact_version(&text));
+        });
+    }
+}
+
+#[test]
+fn golden_example_program() {
+    let text = emit_example(&Plan::new(&Params::defaults())).unwrap();
+    insta::with_settings!({
+        snapshot_path => "../golden",
+        prepend_module_to_snapshot => false,
+    }, {
+        insta::assert_snapshot!("st_example", common::redact_version(&text));
+    });
+}
+
+#[test]
+fn same_parameters_same_bytes() {
+    for (_, params) in common::golden_configs() {
+        let a = emit_st(&Plan::new(&params)).unwrap();
+        let b = emit_st(&Plan::new(&params.clone())).unwrap();
+        assert_eq!(a, b);
+    }
+}
+
+#[test]
+fn output_keeps_to_portable_st_basics() {
+    for (name, params) in common::golden_configs() {
+        let text = emit_st(&Plan::new(&params)).unwrap();
+        assert!(text.is_ascii(), "{name}: non-ASCII output");
+        assert!(!text.contains("//"), "{name}: a // comment");
+        assert!(!text.contains("**"), "{name}: ** instead of EXPT");
+        assert!(
+            !text.contains('{'),
+            "{name}: a pragma or an unrendered template tag"
+        );
+        assert!(
+            !text.contains("&lt;") && !text.contains("&gt;"),
+            "{name}: HTML-escaped"
+        );
+        assert!(text.contains("<= MAX_VALUE"), "{name}: comparison lost");
+        // Comments never nest: between an opener and its closer there is no other opener.
+        let mut depth = 0;
+        for (i, _) in text.char_indices() {
+            if text[i..].starts_with("(*") {
+                depth += 1;
+                assert_eq!(depth, 1, "{name}: nested comment at byte {i}");
+            } else if text[i..].starts_with("*)") {
+                depth -= 1;
+            }
+        }
+        assert_eq!(depth, 0);
+        // The reference is retentive.
+        assert!(text.contains("VAR RETAIN\n    RefModel"), "{name}");
+    }
+}
