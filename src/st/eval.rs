@@ -1,0 +1,567 @@
+//! Evaluator: runs lowered [`ir`] statements over a flat slot memory.
+//!
+//! REAL arithmetic is done in f32 and LREAL in f64, each operation rounded to its type. Integer
+//! arithmetic is done in i128 and range-checked against the result type: overflow, division and
+//! MOD by zero, out-of-bounds indices and out-of-range conversions are traps carrying the span
+//! of the failing expression. Real division by zero follows IEEE. AND/OR are not short-circuit.
+
+use super::diag::Span;
+use super::ir::*;
+
+pub(crate) struct Trap {
+    pub code: &'static str,
+    pub msg: String,
+    pub span: Span,
+}
+
+pub(crate) type R<T> = Result<T, Box<Trap>>;
+
+fn trap<T>(code: &'static str, msg: String, span: Span) -> R<T> {
+    Err(Box::new(Trap { code, msg, span }))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Flow {
+    Normal,
+    Exit,
+    Return,
+}
+
+#[inline]
+fn f64v(x: u64) -> f64 {
+    f64::from_bits(x)
+}
+#[inline]
+fn f32v(x: u64) -> f32 {
+    f32::from_bits(x as u32)
+}
+#[inline]
+fn f32r(x: f32) -> u64 {
+    x.to_bits() as u64
+}
+
+#[inline]
+fn cmp<T: PartialOrd>(op: COp, a: T, b: T) -> bool {
+    match op {
+        COp::Eq => a == b,
+        COp::Ne => a != b,
+        COp::Lt => a < b,
+        COp::Gt => a > b,
+        COp::Le => a <= b,
+        COp::Ge => a >= b,
+    }
+}
+
+fn compare(op: COp, k: NumK, a: u64, b: u64) -> bool {
+    match k {
+        NumK::F32 => cmp(op, f32v(a), f32v(b)),
+        NumK::F64 => cmp(op, f64v(a), f64v(b)),
+        NumK::Int(t) => cmp(op, decode_int(t, a), decode_int(t, b)),
+        NumK::Raw => cmp(op, a, b),
+    }
+}
+
+fn mask(t: ElemTy) -> u64 {
+    match t {
+        ElemTy::Bool => 1,
+        ElemTy::Byte | ElemTy::SInt | ElemTy::USInt => 0xFF,
+        ElemTy::Word | ElemTy::Int | ElemTy::UInt => 0xFFFF,
+        ElemTy::DWord | ElemTy::DInt | ElemTy::UDInt => 0xFFFF_FFFF,
+        _ => u64::MAX,
+    }
+}
+
+fn overflow<T>(t: ElemTy, what: String, span: Span) -> R<T> {
+    trap(
+        "E100",
+        format!("integer overflow: {what} does not fit {}", t.name()),
+        span,
+    )
+}
+
+fn real_to_int(x: f64, to: ElemTy, rounded: f64, span: Span) -> R<u64> {
+    if rounded.is_finite() && rounded.abs() < 1e30 {
+        if to == ElemTy::Bool {
+            return Ok((rounded != 0.0) as u64);
+        }
+        if let Some(v) = encode_int(to, rounded as i128) {
+            return Ok(v);
+        }
+    }
+    trap(
+        "E103",
+        format!("conversion out of range: {x:?} does not fit {}", to.name()),
+        span,
+    )
+}
+
+pub(crate) fn convert(from: ElemTy, to: ElemTy, raw: u64, span: Span) -> R<u64> {
+    if from.is_integral() {
+        let v = decode_int(from, raw);
+        return match to {
+            ElemTy::Bool => Ok((v != 0) as u64),
+            ElemTy::Real => Ok(f32r(v as f32)),
+            ElemTy::LReal => Ok((v as f64).to_bits()),
+            to => match encode_int(to, v) {
+                Some(r) => Ok(r),
+                None => trap(
+                    "E103",
+                    format!("conversion out of range: {v} does not fit {}", to.name()),
+                    span,
+                ),
+            },
+        };
+    }
+    let x = if from == ElemTy::Real {
+        f32v(raw) as f64
+    } else {
+        f64v(raw)
+    };
+    match to {
+        ElemTy::Real => Ok(f32r(x as f32)),
+        ElemTy::LReal => Ok(x.to_bits()),
+        to => real_to_int(x, to, x.round_ties_even(), span),
+    }
+}
+
+/// Zero a region, then apply the type's default initial values and `init`.
+pub(crate) fn init_region(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32, init: Option<&RInit>) {
+    let size = t.size_of(ty) as usize;
+    let a = addr as usize;
+    mem[a..a + size].fill(0);
+    apply_defaults(t, mem, ty, addr);
+    if let Some(i) = init {
+        apply_init(t, mem, ty, addr, i);
+    }
+}
+
+fn has_defaults(t: &Tables, ty: Ty) -> bool {
+    match ty {
+        Ty::Elem(_) => false,
+        Ty::Struct(s) => t.structs[s as usize]
+            .fields
+            .iter()
+            .any(|f| f.init.is_some() || has_defaults(t, f.ty)),
+        Ty::Array(a) => has_defaults(t, t.arrays[a as usize].elem),
+        Ty::Fb(_) => true,
+    }
+}
+
+fn apply_defaults(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32) {
+    match ty {
+        Ty::Elem(_) => {}
+        Ty::Struct(s) => {
+            for f in &t.structs[s as usize].fields {
+                apply_defaults(t, mem, f.ty, addr + f.off);
+                if let Some(i) = &f.init {
+                    apply_init(t, mem, f.ty, addr + f.off, i);
+                }
+            }
+        }
+        Ty::Array(a) => {
+            let def = &t.arrays[a as usize];
+            if has_defaults(t, def.elem) {
+                let n = def.size / def.elem_size.max(1);
+                for k in 0..n {
+                    apply_defaults(t, mem, def.elem, addr + k * def.elem_size);
+                }
+            }
+        }
+        Ty::Fb(p) => {
+            for v in &t.pous[p as usize].vars {
+                if v.kind == super::ast::VarKind::InOut {
+                    continue;
+                }
+                apply_defaults(t, mem, v.ty, addr + v.off);
+                if let Some(i) = &v.init {
+                    apply_init(t, mem, v.ty, addr + v.off, i);
+                }
+            }
+        }
+    }
+}
+
+fn apply_init(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32, init: &RInit) {
+    match (ty, init) {
+        (_, RInit::Scalar(v)) => mem[addr as usize] = *v,
+        (Ty::Array(a), RInit::Array(runs)) => {
+            let def = &t.arrays[a as usize];
+            let mut k = 0u32;
+            for (n, v) in runs {
+                for _ in 0..*n {
+                    if let Some(v) = v {
+                        apply_init(t, mem, def.elem, addr + k * def.elem_size, v);
+                    }
+                    k += 1;
+                }
+            }
+        }
+        (Ty::Struct(s), RInit::Struct(fs)) => {
+            for (fi, v) in fs {
+                let f = &t.structs[s as usize].fields[*fi as usize];
+                apply_init(t, mem, f.ty, addr + f.off, v);
+            }
+        }
+        _ => {}
+    }
+}
+
+pub(crate) struct Exec<'a> {
+    pub t: &'a Tables,
+    pub mem: &'a mut Vec<u64>,
+    pub stack: &'a mut Vec<u64>,
+    pub fn_base: &'a [u32],
+    pub fn_image: &'a [Vec<u64>],
+}
+
+impl Exec<'_> {
+    fn addr(&mut self, p: &RPlace, base: u32) -> R<u32> {
+        let mut a = match p.root {
+            Root::Frame => base,
+            Root::Deref(off) => self.mem[(base + off) as usize] as u32,
+        } + p.off;
+        for term in &p.idx {
+            let i = decode_int(term.ty, self.eval(&term.expr, base)?);
+            let k = i - term.lo as i128;
+            if k < 0 || k >= term.len as i128 {
+                return trap(
+                    "E102",
+                    format!(
+                        "array index {i} is out of bounds {}..{}",
+                        term.lo,
+                        term.lo + term.len as i64 - 1
+                    ),
+                    term.span,
+                );
+            }
+            a += k as u32 * term.stride;
+        }
+        Ok(a)
+    }
+
+    pub fn eval(&mut self, e: &RExpr, base: u32) -> R<u64> {
+        Ok(match e {
+            RExpr::Const(v) => *v,
+            RExpr::Load(off) => self.mem[(base + off) as usize],
+            RExpr::LoadPlace(p) => {
+                let a = self.addr(p, base)?;
+                self.mem[a as usize]
+            }
+            RExpr::BinF64(op, a, b) => {
+                let x = f64v(self.eval(a, base)?);
+                let y = f64v(self.eval(b, base)?);
+                let r = match op {
+                    FOp::Add => x + y,
+                    FOp::Sub => x - y,
+                    FOp::Mul => x * y,
+                    FOp::Div => x / y,
+                };
+                r.to_bits()
+            }
+            RExpr::BinF32(op, a, b) => {
+                let x = f32v(self.eval(a, base)?);
+                let y = f32v(self.eval(b, base)?);
+                let r = match op {
+                    FOp::Add => x + y,
+                    FOp::Sub => x - y,
+                    FOp::Mul => x * y,
+                    FOp::Div => x / y,
+                };
+                f32r(r)
+            }
+            RExpr::NegF64(a) => (-f64v(self.eval(a, base)?)).to_bits(),
+            RExpr::NegF32(a) => f32r(-f32v(self.eval(a, base)?)),
+            RExpr::BinInt(op, t, a, b, span) => {
+                let x = decode_int(*t, self.eval(a, base)?);
+                let y = decode_int(*t, self.eval(b, base)?);
+                let r = match op {
+                    IOp::Add => Some(x + y),
+                    IOp::Sub => Some(x - y),
+                    IOp::Mul => x.checked_mul(y),
+                    IOp::Div | IOp::Mod => {
+                        if y == 0 {
+                            let what = if *op == IOp::Div { "division" } else { "MOD" };
+                            return trap("E101", format!("integer {what} by zero"), *span);
+                        }
+                        Some(if *op == IOp::Div { x / y } else { x % y })
+                    }
+                };
+                match r.and_then(|r| encode_int(*t, r)) {
+                    Some(v) => v,
+                    None => {
+                        let sym = match op {
+                            IOp::Add => "+",
+                            IOp::Sub => "-",
+                            IOp::Mul => "*",
+                            IOp::Div => "/",
+                            IOp::Mod => "MOD",
+                        };
+                        return overflow(*t, format!("{x} {sym} {y}"), *span);
+                    }
+                }
+            }
+            RExpr::NegInt(t, a, span) => {
+                let x = decode_int(*t, self.eval(a, base)?);
+                match encode_int(*t, -x) {
+                    Some(v) => v,
+                    None => return overflow(*t, format!("-({x})"), *span),
+                }
+            }
+            RExpr::Cmp(op, k, a, b) => {
+                let x = self.eval(a, base)?;
+                let y = self.eval(b, base)?;
+                compare(*op, *k, x, y) as u64
+            }
+            RExpr::And(a, b) => self.eval(a, base)? & self.eval(b, base)?,
+            RExpr::Or(a, b) => self.eval(a, base)? | self.eval(b, base)?,
+            RExpr::Xor(a, b) => self.eval(a, base)? ^ self.eval(b, base)?,
+            RExpr::Not(t, a) => !self.eval(a, base)? & mask(*t),
+            RExpr::Conv(from, to, a, span) => {
+                let x = self.eval(a, base)?;
+                convert(*from, *to, x, *span)?
+            }
+            RExpr::Std(op, args, span) => self.std(*op, args, *span, base)?,
+            RExpr::Call(c) => {
+                self.call(c, base)?;
+                let pd = &self.t.pous[c.pou as usize];
+                let off = pd.ret.map_or(0, |r| r.0);
+                self.mem[(self.fn_base[c.pou as usize] + off) as usize]
+            }
+        })
+    }
+
+    fn std(&mut self, op: StdOp, args: &[RExpr], span: Span, base: u32) -> R<u64> {
+        let x = self.eval(&args[0], base)?;
+        Ok(match op {
+            StdOp::AbsF32 => f32r(f32v(x).abs()),
+            StdOp::AbsF64 => f64v(x).abs().to_bits(),
+            StdOp::AbsInt(t) => {
+                let v = decode_int(t, x);
+                match encode_int(t, v.abs()) {
+                    Some(r) => r,
+                    None => return overflow(t, format!("ABS({v})"), span),
+                }
+            }
+            StdOp::SqrtF32 => f32r(f32v(x).sqrt()),
+            StdOp::SqrtF64 => f64v(x).sqrt().to_bits(),
+            StdOp::ExptF32 => f32r(f32v(x).powf(f32v(self.eval(&args[1], base)?))),
+            StdOp::ExptF64 => f64v(x).powf(f64v(self.eval(&args[1], base)?)).to_bits(),
+            StdOp::ExptF32I(t) | StdOp::ExptF64I(t) => {
+                let n = decode_int(t, self.eval(&args[1], base)?);
+                let Ok(n) = i32::try_from(n) else {
+                    return trap("E103", format!("EXPT exponent {n} does not fit DINT"), span);
+                };
+                if matches!(op, StdOp::ExptF32I(_)) {
+                    f32r(f32v(x).powi(n))
+                } else {
+                    f64v(x).powi(n).to_bits()
+                }
+            }
+            StdOp::Min(k) | StdOp::Max(k) => {
+                let want = if matches!(op, StdOp::Min(_)) {
+                    COp::Lt
+                } else {
+                    COp::Gt
+                };
+                let mut acc = x;
+                for a in &args[1..] {
+                    let y = self.eval(a, base)?;
+                    if compare(want, k, y, acc) {
+                        acc = y;
+                    }
+                }
+                acc
+            }
+            StdOp::Limit(k) => {
+                let v = self.eval(&args[1], base)?;
+                let mx = self.eval(&args[2], base)?;
+                if compare(COp::Lt, k, v, x) {
+                    x
+                } else if compare(COp::Gt, k, v, mx) {
+                    mx
+                } else {
+                    v
+                }
+            }
+            StdOp::Sel => {
+                let a = self.eval(&args[1], base)?;
+                let b = self.eval(&args[2], base)?;
+                if x != 0 { b } else { a }
+            }
+            StdOp::TruncF32 => {
+                let v = f32v(x) as f64;
+                real_to_int(v, ElemTy::DInt, v.trunc(), span)?
+            }
+            StdOp::TruncF64 => {
+                let v = f64v(x);
+                real_to_int(v, ElemTy::DInt, v.trunc(), span)?
+            }
+        })
+    }
+
+    pub fn call(&mut self, c: &RCall, base: u32) -> R<()> {
+        let t = self.t;
+        let pd = &t.pous[c.pou as usize];
+        let sp = self.stack.len();
+        // Evaluate every argument before touching the callee's frame.
+        for (_, e) in &c.inputs {
+            let v = self.eval(e, base)?;
+            self.stack.push(v);
+        }
+        for (_, p) in &c.in_outs {
+            let a = self.addr(p, base)?;
+            self.stack.push(a as u64);
+        }
+        for (_, p, _) in &c.agg_inputs {
+            let a = self.addr(p, base)?;
+            self.stack.push(a as u64);
+        }
+        let fbase = match &c.instance {
+            Some(p) => self.addr(p, base)?,
+            None => {
+                let fb = self.fn_base[c.pou as usize];
+                let img = &self.fn_image[c.pou as usize];
+                self.mem[fb as usize..fb as usize + img.len()].copy_from_slice(img);
+                fb
+            }
+        };
+        let mut k = sp;
+        for (off, _) in &c.inputs {
+            self.mem[(fbase + off) as usize] = self.stack[k];
+            k += 1;
+        }
+        for (off, _) in &c.in_outs {
+            self.mem[(fbase + off) as usize] = self.stack[k];
+            k += 1;
+        }
+        for (off, _, size) in &c.agg_inputs {
+            let src = self.stack[k] as usize;
+            self.mem
+                .copy_within(src..src + *size as usize, (fbase + off) as usize);
+            k += 1;
+        }
+        self.stack.truncate(sp);
+        self.run_pou(pd, fbase)?;
+        for (off, p, size) in &c.outputs {
+            let d = self.addr(p, base)? as usize;
+            let s = (fbase + off) as usize;
+            self.mem.copy_within(s..s + *size as usize, d);
+        }
+        Ok(())
+    }
+
+    pub fn run_pou(&mut self, pd: &PouDef, fbase: u32) -> R<()> {
+        for &ti in &pd.temps {
+            let v = &pd.vars[ti as usize];
+            init_region(self.t, self.mem, v.ty, fbase + v.off, v.init.as_ref());
+        }
+        self.block(&pd.body, fbase)?;
+        Ok(())
+    }
+
+    fn block(&mut self, ss: &[RStmt], base: u32) -> R<Flow> {
+        for s in ss {
+            let f = self.stmt(s, base)?;
+            if f != Flow::Normal {
+                return Ok(f);
+            }
+        }
+        Ok(Flow::Normal)
+    }
+
+    fn stmt(&mut self, s: &RStmt, base: u32) -> R<Flow> {
+        match s {
+            RStmt::StoreLocal(off, e) => {
+                let v = self.eval(e, base)?;
+                self.mem[(base + off) as usize] = v;
+            }
+            RStmt::Store(p, e) => {
+                let v = self.eval(e, base)?;
+                let a = self.addr(p, base)?;
+                self.mem[a as usize] = v;
+            }
+            RStmt::Copy { dst, src, size } => {
+                let s = self.addr(src, base)? as usize;
+                let d = self.addr(dst, base)? as usize;
+                self.mem.copy_within(s..s + *size as usize, d);
+            }
+            RStmt::Call(c) => self.call(c, base)?,
+            RStmt::If { arms, els } => {
+                for (c, body) in arms {
+                    if self.eval(c, base)? != 0 {
+                        return self.block(body, base);
+                    }
+                }
+                return self.block(els, base);
+            }
+            RStmt::Case { sel, ty, arms, els } => {
+                let v = decode_int(*ty, self.eval(sel, base)?);
+                for (labels, body) in arms {
+                    if labels.iter().any(|&(lo, hi)| v >= lo && v <= hi) {
+                        return self.block(body, base);
+                    }
+                }
+                return self.block(els, base);
+            }
+            RStmt::For {
+                var,
+                ty,
+                from,
+                to,
+                by,
+                body,
+                span,
+            } => {
+                let start = self.eval(from, base)?;
+                let end = decode_int(*ty, self.eval(to, base)?);
+                let step = match by {
+                    Some(b) => decode_int(*ty, self.eval(b, base)?),
+                    None => 1,
+                };
+                if step == 0 {
+                    return trap("E104", "FOR loop with step 0".into(), *span);
+                }
+                let a = (base + var) as usize;
+                self.mem[a] = start;
+                loop {
+                    let i = decode_int(*ty, self.mem[a]);
+                    if (step > 0 && i > end) || (step < 0 && i < end) {
+                        break;
+                    }
+                    match self.block(body, base)? {
+                        Flow::Normal => {}
+                        Flow::Exit => break,
+                        Flow::Return => return Ok(Flow::Return),
+                    }
+                    let next = decode_int(*ty, self.mem[a]) + step;
+                    match encode_int(*ty, next) {
+                        Some(v) => self.mem[a] = v,
+                        None => break,
+                    }
+                }
+            }
+            RStmt::While(c, body) => {
+                while self.eval(c, base)? != 0 {
+                    match self.block(body, base)? {
+                        Flow::Normal => {}
+                        Flow::Exit => break,
+                        Flow::Return => return Ok(Flow::Return),
+                    }
+                }
+            }
+            RStmt::Repeat(body, c) => loop {
+                match self.block(body, base)? {
+                    Flow::Normal => {}
+                    Flow::Exit => break,
+                    Flow::Return => return Ok(Flow::Return),
+                }
+                if self.eval(c, base)? != 0 {
+                    break;
+                }
+            },
+            RStmt::Exit => return Ok(Flow::Exit),
+            RStmt::Return => return Ok(Flow::Return),
+        }
+        Ok(Flow::Normal)
+    }
+}
