@@ -37,6 +37,8 @@ pub struct Cli {
 pub enum Command {
     /// What the generated blocks cost: memory, arithmetic per sample and per call.
     Report(ReportArgs),
+    /// Generate, run native and generated code on the same scenarios, compare bit for bit.
+    Verify(VerifyArgs),
     /// Run the paper's simulation (SPEC.md section 5) through the native implementation.
     Simulate(SimulateArgs),
 }
@@ -63,6 +65,20 @@ pub struct GenerateArgs {
 pub enum Target {
     /// One portable IEC 61131-3 Structured Text file.
     St,
+}
+
+/// `camgen verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// The generation parameters.
+    #[command(flatten)]
+    pub params: GenArgs,
+    /// Healthy (and faulty) buffers after the reference is learned [default 20].
+    #[arg(long, value_name = "B", default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub buffers: u64,
+    /// Noise seed of the simulated signals.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// `camgen report`.
@@ -114,6 +130,7 @@ pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(a)) => simulate::run_paper(&a),
         Some(Command::Report(a)) => report(&a),
+        Some(Command::Verify(a)) => return verify(&a),
         None => generate(&cli.generate),
     };
     match result {
@@ -148,6 +165,31 @@ fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
             Ok(String::new())
         }
         None => Ok(text),
+    }
+}
+
+/// Exit code 0 when everything matched, 1 on a mismatch, 2 on bad input.
+fn verify(args: &VerifyArgs) -> ExitCode {
+    let plan = match args.params.resolve() {
+        Ok(p) => Plan::new(&p),
+        Err(e) => {
+            eprintln!("camgen: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match crate::verify::run(&plan, args.buffers as usize, args.seed) {
+        Ok((text, ok)) => {
+            print!("{text}");
+            if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("camgen: error: {e}");
+            ExitCode::from(1)
+        }
     }
 }
 

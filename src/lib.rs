@@ -19,3 +19,5 @@ pub mod scenario;
 pub mod sim;
 pub mod simulate;
 pub mod st;
+pub mod st_exec;
+pub mod verify;
