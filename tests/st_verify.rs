@@ -1,0 +1,122 @@
+//! Native vs interpreted ST, bit for bit, on the golden grid and all scenarios.
+
+mod common;
+
+use camgen::emit::st::emit_st;
+use camgen::params::{GenArgs, RealKind};
+use camgen::plan::{ERR_REFERENCE, ERR_SAMPLE, ERR_THRESHOLD, Plan};
+use camgen::scenario::{Record, count_values, first_mismatch, run_native_for, standard};
+use camgen::st_exec::run_st;
+
+/// A small configuration per grid point, so the whole grid runs in seconds.
+fn small(n: i64, q: i64, d: i64, real: RealKind) -> Plan {
+    Plan::new(
+        &GenArgs {
+            order: Some(n),
+            q: Some(q),
+            poly_degree: Some(d),
+            real: Some(real),
+            buffer: Some(1_000),
+            slice: Some(128),
+            ref_models: Some(3),
+            ..Default::default()
+        }
+        .resolve()
+        .unwrap(),
+    )
+}
+
+fn assert_bit_exact(plan: &Plan, buffers: usize, seed: u64) -> usize {
+    let text = emit_st(plan).unwrap();
+    let mut values = 0;
+    for sc in standard(plan, buffers, seed).unwrap() {
+        let native = run_native_for(plan, &sc);
+        let st = run_st(plan, &text, &sc).unwrap_or_else(|e| panic!("{}: {}", sc.name, e.0));
+        if let Some(m) = first_mismatch(&native, &st, "ST") {
+            panic!(
+                "{} ({}): {m}",
+                sc.name,
+                camgen::emit::st::command_line(plan)
+            );
+        }
+        values += count_values(&native);
+    }
+    values
+}
+
+#[test]
+fn grid_lreal_and_real_all_scenarios() {
+    for &(n, q, d) in &common::GRID {
+        for real in [RealKind::Lreal, RealKind::Real] {
+            let values = assert_bit_exact(&small(n, q, d, real), 4, 5);
+            assert!(values > 10_000, "too little compared: {values}");
+        }
+    }
+}
+
+#[test]
+fn default_configuration_twenty_buffers() {
+    for real in [RealKind::Lreal, RealKind::Real] {
+        let plan = Plan::new(
+            &GenArgs {
+                real: Some(real),
+                ..Default::default()
+            }
+            .resolve()
+            .unwrap(),
+        );
+        assert_bit_exact(&plan, 20, 1);
+    }
+}
+
+/// The comparison can fail: a reassociated sum in the emitted text is caught.
+#[test]
+fn a_changed_operation_order_is_caught() {
+    let plan = small(2, 6, 5, RealKind::Lreal);
+    let text = emit_st(&plan).unwrap();
+    let from = "Theta[i] := Theta[i] + (K0[i] * E0 + K1[i] * E1);";
+    assert!(text.contains(from));
+    let mutated = text.replace(from, "Theta[i] := (Theta[i] + K0[i] * E0) + K1[i] * E1;");
+    let sc = &standard(&plan, 2, 5).unwrap()[0];
+    let native = run_native_for(&plan, sc);
+    let st = run_st(&plan, &mutated, sc).unwrap();
+    let m = first_mismatch(&native, &st, "ST").expect("a mismatch");
+    assert!(m.contains("native 0x") && m.contains("ST 0x"), "{m}");
+}
+
+fn seen(records: &[Record], path: &str, value: u64) -> bool {
+    records
+        .iter()
+        .any(|r| r.values.iter().any(|(p, v)| p == path && *v == value))
+}
+
+/// The events scenario really takes every exceptional path it claims to.
+#[test]
+fn events_scenario_covers_every_path() {
+    for real in [RealKind::Lreal, RealKind::Real] {
+        let plan = small(2, 6, 5, real);
+        let sc = standard(&plan, 2, 5).unwrap().remove(2);
+        assert_eq!(sc.name, "events");
+        let r = run_native_for(&plan, &sc);
+        for code in [ERR_SAMPLE.code, ERR_THRESHOLD.code, ERR_REFERENCE.code] {
+            assert!(
+                seen(&r, "ErrorID", code as u64),
+                "ErrorID {code:#x} never raised"
+            );
+        }
+        assert!(seen(&r, "Fault", 1), "the fault never latched");
+        assert!(
+            seen(&r, "Busy", 0) && seen(&r, "State", 0),
+            "never disabled"
+        );
+        assert!(
+            r.iter()
+                .any(|x| x.values.iter().any(|(p, v)| p == "Overruns" && *v > 0)),
+            "no overrun"
+        );
+        assert!(
+            seen(&r, "State", 2) && seen(&r, "State", 1),
+            "no relearn after monitoring"
+        );
+    }
+}
