@@ -72,6 +72,8 @@
 //! 5. outputs: `Error := Enable AND ErrorCode <> 0`, `Busy := Enable AND NOT Error`,
 //!    `Valid := Busy AND ModelCount > 0`, `State`, and copies of the reference, fault, counters.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the ST and C statement for statement
+
 mod diff;
 mod monitor;
 mod oriv;

@@ -28,6 +28,22 @@ pub struct Oriv<F: Real> {
     pub updates: u32,
     /// Output: a numerical fault (det zero or not finite); no more updates until restart.
     pub fault: bool,
+    /// Scratch vectors of one update (the ST's VAR_TEMP), kept to avoid allocating per sample.
+    tmp: Temps<F>,
+}
+
+/// The per-update temporaries: phi, z, eta, P eta, P phi, eta^T P, phi^T P, K's two columns.
+#[derive(Clone, Debug)]
+struct Temps<F> {
+    phi: Vec<F>,
+    z: Vec<F>,
+    eta: Vec<F>,
+    pe: Vec<F>,
+    pp: Vec<F>,
+    ep: Vec<F>,
+    fp: Vec<F>,
+    k0: Vec<F>,
+    k1: Vec<F>,
 }
 
 impl<F: Real> Oriv<F> {
@@ -47,6 +63,17 @@ impl<F: Real> Oriv<F> {
             theta: vec![F::ZERO; n],
             updates: 0,
             fault: false,
+            tmp: Temps {
+                phi: vec![F::ZERO; n],
+                z: vec![F::ZERO; m],
+                eta: vec![F::ZERO; n],
+                pe: vec![F::ZERO; n],
+                pp: vec![F::ZERO; n],
+                ep: vec![F::ZERO; n],
+                fp: vec![F::ZERO; n],
+                k0: vec![F::ZERO; n],
+                k1: vec![F::ZERO; n],
+            },
         }
     }
 
@@ -91,16 +118,30 @@ impl<F: Real> Oriv<F> {
 
     fn update(&mut self, y: F) {
         let (n, m) = (self.n, self.m);
+        let Temps {
+            phi,
+            z,
+            eta,
+            pe,
+            pp,
+            ep,
+            fp,
+            k0,
+            k1,
+        } = &mut self.tmp;
         let h = &self.history;
-        let phi: Vec<F> = (0..n).map(|j| -h[1 + j]).collect();
-        let z: Vec<F> = (0..m).map(|k| -h[self.lag + k]).collect();
+        for j in 0..n {
+            phi[j] = -h[1 + j];
+        }
+        for k in 0..m {
+            z[k] = -h[self.lag + k];
+        }
         let mut zz = F::ZERO;
         let mut zr = F::ZERO;
         for k in 0..m {
             zz = zz + z[k] * z[k];
             zr = zr + z[k] * self.rho[k];
         }
-        let mut eta = vec![F::ZERO; n];
         for j in 0..n {
             let mut acc = F::ZERO;
             for k in 0..m {
@@ -108,8 +149,6 @@ impl<F: Real> Oriv<F> {
             }
             eta[j] = acc;
         }
-        let mut pe = vec![F::ZERO; n];
-        let mut pp = vec![F::ZERO; n];
         for i in 0..n {
             let mut a = F::ZERO;
             let mut b = F::ZERO;
@@ -139,8 +178,10 @@ impl<F: Real> Oriv<F> {
         let i12 = -s12 / det;
         let i21 = -s21 / det;
         let i22 = s11 / det;
-        let k0: Vec<F> = (0..n).map(|i| pe[i] * i11 + pp[i] * i21).collect();
-        let k1: Vec<F> = (0..n).map(|i| pe[i] * i12 + pp[i] * i22).collect();
+        for i in 0..n {
+            k0[i] = pe[i] * i11 + pp[i] * i21;
+            k1[i] = pe[i] * i12 + pp[i] * i22;
+        }
         let mut et = F::ZERO;
         let mut ft = F::ZERO;
         for j in 0..n {
@@ -152,8 +193,6 @@ impl<F: Real> Oriv<F> {
         for i in 0..n {
             self.theta[i] = self.theta[i] + (k0[i] * r0 + k1[i] * r1);
         }
-        let mut ep = vec![F::ZERO; n];
-        let mut fp = vec![F::ZERO; n];
         for j in 0..n {
             let mut a = F::ZERO;
             let mut b = F::ZERO;
