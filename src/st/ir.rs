@@ -335,6 +335,9 @@ pub struct RCall {
     pub span: Span,
 }
 
+/// One CASE arm: inclusive label ranges and the statements to run.
+pub type CaseArm = (Vec<(i128, i128)>, Vec<RStmt>);
+
 #[derive(Clone, Debug)]
 pub enum RStmt {
     /// Store into a frame slot without indexing.
@@ -354,7 +357,7 @@ pub enum RStmt {
     Case {
         sel: RExpr,
         ty: ElemTy,
-        arms: Vec<(Vec<(i128, i128)>, Vec<RStmt>)>,
+        arms: Vec<CaseArm>,
         els: Vec<RStmt>,
     },
     For {

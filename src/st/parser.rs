@@ -1,7 +1,7 @@
 //! Recursive-descent parser: tokens -> [`ast::Unit`]. Stops at the first syntax error.
 //!
 //! It never panics and always terminates: every loop consumes a token or exits, and the nesting
-//! of statements and expressions is bounded by [`MAX_DEPTH`] (each nested block, each
+//! of statement blocks is bounded by [`MAX_BLOCK_DEPTH`] and of expressions by [`MAX_DEPTH`] (each
 //! parenthesis, each prefix operator and each link of an operator chain counts one level), so
 //! later recursive passes over the tree are bounded too.
 //!
@@ -45,8 +45,10 @@ use super::ast::*;
 use super::diag::{Diagnostic, Span};
 use super::lexer::{Kw, Tok, Token, keyword_text, lex};
 
-/// Maximum nesting depth of statements and expressions.
-pub const MAX_DEPTH: usize = 150;
+/// Maximum nesting depth of expressions (and array types and initialisers).
+pub const MAX_DEPTH: usize = 100;
+/// Maximum nesting depth of statement blocks (IF inside FOR inside ...).
+pub const MAX_BLOCK_DEPTH: usize = 32;
 
 /// Lex and parse a compilation unit.
 pub fn parse(src: &str) -> Result<Unit, Diagnostic> {
@@ -55,6 +57,7 @@ pub fn parse(src: &str) -> Result<Unit, Diagnostic> {
         toks,
         pos: 0,
         depth: 0,
+        blocks: 0,
     };
     p.unit()
 }
@@ -63,6 +66,7 @@ struct Parser {
     toks: Vec<Token>,
     pos: usize,
     depth: usize,
+    blocks: usize,
 }
 
 type PResult<T> = Result<T, Diagnostic>;
@@ -148,6 +152,17 @@ impl Parser {
             return Err(Diagnostic::new(
                 "E003",
                 format!("nesting too deep (more than {MAX_DEPTH} levels)"),
+                self.span(),
+            ));
+        }
+        Ok(())
+    }
+    fn enter_block(&mut self) -> PResult<()> {
+        self.blocks += 1;
+        if self.blocks > MAX_BLOCK_DEPTH {
+            return Err(Diagnostic::new(
+                "E003",
+                format!("statements nested too deeply (more than {MAX_BLOCK_DEPTH} levels)"),
                 self.span(),
             ));
         }
@@ -413,22 +428,22 @@ impl Parser {
 
     // stmts := { stmt }
     fn stmts(&mut self) -> PResult<Vec<Stmt>> {
-        self.enter()?;
+        self.enter_block()?;
         let mut out = Vec::new();
         while !self.at_block_end() {
             out.push(self.stmt()?);
         }
-        self.leave(1);
+        self.blocks -= 1;
         Ok(out)
     }
 
     fn case_body(&mut self) -> PResult<Vec<Stmt>> {
-        self.enter()?;
+        self.enter_block()?;
         let mut out = Vec::new();
         while !self.at_block_end() && !self.at_case_label() {
             out.push(self.stmt()?);
         }
-        self.leave(1);
+        self.blocks -= 1;
         Ok(out)
     }
 
@@ -441,101 +456,11 @@ impl Parser {
     fn stmt(&mut self) -> PResult<Stmt> {
         let start = self.span();
         let kind = match self.peek() {
-            Tok::Kw(Kw::If) => {
-                self.bump();
-                let mut arms = Vec::new();
-                let cond = self.expr()?;
-                self.expect_kw(Kw::Then)?;
-                arms.push((cond, self.stmts()?));
-                let mut els = None;
-                loop {
-                    if self.eat_kw(Kw::Elsif) {
-                        let cond = self.expr()?;
-                        self.expect_kw(Kw::Then)?;
-                        arms.push((cond, self.stmts()?));
-                    } else if self.eat_kw(Kw::Else) {
-                        els = Some(self.stmts()?);
-                        break;
-                    } else {
-                        break;
-                    }
-                }
-                self.end_kw(Kw::EndIf)?;
-                StmtKind::If { arms, els }
-            }
-            Tok::Kw(Kw::Case) => {
-                self.bump();
-                let selector = self.expr()?;
-                self.expect_kw(Kw::Of)?;
-                let mut arms = Vec::new();
-                while self.at_case_label() {
-                    let mut labels = Vec::new();
-                    loop {
-                        let a = self.expr()?;
-                        if self.eat(&Tok::DotDot) {
-                            labels.push(CaseLabel::Range(a, self.expr()?));
-                        } else {
-                            labels.push(CaseLabel::Single(a));
-                        }
-                        if !self.eat(&Tok::Comma) {
-                            break;
-                        }
-                    }
-                    self.expect(&Tok::Colon, "`:` after the CASE labels")?;
-                    let body = self.case_body()?;
-                    arms.push(CaseArm { labels, body });
-                }
-                let els = if self.eat_kw(Kw::Else) {
-                    Some(self.stmts()?)
-                } else {
-                    None
-                };
-                self.end_kw(Kw::EndCase)?;
-                StmtKind::Case {
-                    selector,
-                    arms,
-                    els,
-                }
-            }
-            Tok::Kw(Kw::For) => {
-                self.bump();
-                let var = self.ident("the FOR control variable")?;
-                self.expect(&Tok::Assign, "`:=`")?;
-                let from = self.expr()?;
-                self.expect_kw(Kw::To)?;
-                let to = self.expr()?;
-                let by = if self.eat_kw(Kw::By) {
-                    Some(self.expr()?)
-                } else {
-                    None
-                };
-                self.expect_kw(Kw::Do)?;
-                let body = self.stmts()?;
-                self.end_kw(Kw::EndFor)?;
-                StmtKind::For {
-                    var,
-                    from,
-                    to,
-                    by,
-                    body,
-                }
-            }
-            Tok::Kw(Kw::While) => {
-                self.bump();
-                let cond = self.expr()?;
-                self.expect_kw(Kw::Do)?;
-                let body = self.stmts()?;
-                self.end_kw(Kw::EndWhile)?;
-                StmtKind::While(cond, body)
-            }
-            Tok::Kw(Kw::Repeat) => {
-                self.bump();
-                let body = self.stmts()?;
-                self.expect_kw(Kw::Until)?;
-                let cond = self.expr()?;
-                self.end_kw(Kw::EndRepeat)?;
-                StmtKind::Repeat(body, cond)
-            }
+            Tok::Kw(Kw::If) => self.if_stmt()?,
+            Tok::Kw(Kw::Case) => self.case_stmt()?,
+            Tok::Kw(Kw::For) => self.for_stmt()?,
+            Tok::Kw(Kw::While) => self.while_stmt()?,
+            Tok::Kw(Kw::Repeat) => self.repeat_stmt()?,
             Tok::Kw(Kw::Exit) => {
                 self.bump();
                 self.expect(&Tok::Semi, "`;`")?;
@@ -547,25 +472,127 @@ impl Parser {
                 StmtKind::Return
             }
             Tok::Semi => return Err(syntax("empty statement `;` is not allowed", start)),
-            Tok::Ident(_) => {
-                let target = self.postfix()?;
-                if self.eat(&Tok::Assign) {
-                    let value = self.expr()?;
-                    self.expect(&Tok::Semi, "`;`")?;
-                    StmtKind::Assign(target, value)
-                } else if matches!(target.kind, ExprKind::Call(..)) {
-                    self.expect(&Tok::Semi, "`;`")?;
-                    StmtKind::Call(target)
-                } else {
-                    return Err(self.expected("`:=` or `(`"));
-                }
-            }
+            Tok::Ident(_) => self.assign_or_call()?,
             _ => return Err(self.expected("a statement")),
         };
         Ok(Stmt {
             kind,
             span: start.to(self.prev_span()),
         })
+    }
+
+    fn if_stmt(&mut self) -> PResult<StmtKind> {
+        self.bump();
+        let mut arms = Vec::new();
+        let cond = self.expr()?;
+        self.expect_kw(Kw::Then)?;
+        arms.push((cond, self.stmts()?));
+        let mut els = None;
+        loop {
+            if self.eat_kw(Kw::Elsif) {
+                let cond = self.expr()?;
+                self.expect_kw(Kw::Then)?;
+                arms.push((cond, self.stmts()?));
+            } else if self.eat_kw(Kw::Else) {
+                els = Some(self.stmts()?);
+                break;
+            } else {
+                break;
+            }
+        }
+        self.end_kw(Kw::EndIf)?;
+        Ok(StmtKind::If { arms, els })
+    }
+
+    fn case_stmt(&mut self) -> PResult<StmtKind> {
+        self.bump();
+        let selector = self.expr()?;
+        self.expect_kw(Kw::Of)?;
+        let mut arms = Vec::new();
+        while self.at_case_label() {
+            let mut labels = Vec::new();
+            loop {
+                let a = self.expr()?;
+                if self.eat(&Tok::DotDot) {
+                    labels.push(CaseLabel::Range(a, self.expr()?));
+                } else {
+                    labels.push(CaseLabel::Single(a));
+                }
+                if !self.eat(&Tok::Comma) {
+                    break;
+                }
+            }
+            self.expect(&Tok::Colon, "`:` after the CASE labels")?;
+            let body = self.case_body()?;
+            arms.push(CaseArm { labels, body });
+        }
+        let els = if self.eat_kw(Kw::Else) {
+            Some(self.stmts()?)
+        } else {
+            None
+        };
+        self.end_kw(Kw::EndCase)?;
+        Ok(StmtKind::Case {
+            selector,
+            arms,
+            els,
+        })
+    }
+
+    fn for_stmt(&mut self) -> PResult<StmtKind> {
+        self.bump();
+        let var = self.ident("the FOR control variable")?;
+        self.expect(&Tok::Assign, "`:=`")?;
+        let from = self.expr()?;
+        self.expect_kw(Kw::To)?;
+        let to = self.expr()?;
+        let by = if self.eat_kw(Kw::By) {
+            Some(self.expr()?)
+        } else {
+            None
+        };
+        self.expect_kw(Kw::Do)?;
+        let body = self.stmts()?;
+        self.end_kw(Kw::EndFor)?;
+        Ok(StmtKind::For {
+            var,
+            from,
+            to,
+            by,
+            body,
+        })
+    }
+
+    fn while_stmt(&mut self) -> PResult<StmtKind> {
+        self.bump();
+        let cond = self.expr()?;
+        self.expect_kw(Kw::Do)?;
+        let body = self.stmts()?;
+        self.end_kw(Kw::EndWhile)?;
+        Ok(StmtKind::While(cond, body))
+    }
+
+    fn repeat_stmt(&mut self) -> PResult<StmtKind> {
+        self.bump();
+        let body = self.stmts()?;
+        self.expect_kw(Kw::Until)?;
+        let cond = self.expr()?;
+        self.end_kw(Kw::EndRepeat)?;
+        Ok(StmtKind::Repeat(body, cond))
+    }
+
+    fn assign_or_call(&mut self) -> PResult<StmtKind> {
+        let target = self.postfix()?;
+        if self.eat(&Tok::Assign) {
+            let value = self.expr()?;
+            self.expect(&Tok::Semi, "`;`")?;
+            Ok(StmtKind::Assign(target, value))
+        } else if matches!(target.kind, ExprKind::Call(..)) {
+            self.expect(&Tok::Semi, "`;`")?;
+            Ok(StmtKind::Call(target))
+        } else {
+            Err(self.expected("`:=` or `(`"))
+        }
     }
 
     pub fn expr(&mut self) -> PResult<Expr> {
@@ -575,57 +602,56 @@ impl Parser {
         Ok(e)
     }
 
-    /// Binary operator levels, loosest first.
-    fn level_op(&self, level: usize) -> Option<BinOp> {
-        let t = self.peek();
-        let op = match (level, t) {
-            (0, Tok::Kw(Kw::Or)) => BinOp::Or,
-            (1, Tok::Kw(Kw::Xor)) => BinOp::Xor,
-            (2, Tok::Kw(Kw::And) | Tok::Amp) => BinOp::And,
-            (3, Tok::Eq) => BinOp::Eq,
-            (3, Tok::Ne) => BinOp::Ne,
-            (4, Tok::Lt) => BinOp::Lt,
-            (4, Tok::Gt) => BinOp::Gt,
-            (4, Tok::Le) => BinOp::Le,
-            (4, Tok::Ge) => BinOp::Ge,
-            (5, Tok::Plus) => BinOp::Add,
-            (5, Tok::Minus) => BinOp::Sub,
-            (6, Tok::Star) => BinOp::Mul,
-            (6, Tok::Slash) => BinOp::Div,
-            (6, Tok::Kw(Kw::Mod)) => BinOp::Mod,
+    /// The binary operator at the cursor and its level (0 = OR, loosest; 6 = `*`, tightest).
+    fn bin_op(&self) -> Option<(BinOp, usize)> {
+        Some(match self.peek() {
+            Tok::Kw(Kw::Or) => (BinOp::Or, 0),
+            Tok::Kw(Kw::Xor) => (BinOp::Xor, 1),
+            Tok::Kw(Kw::And) | Tok::Amp => (BinOp::And, 2),
+            Tok::Eq => (BinOp::Eq, 3),
+            Tok::Ne => (BinOp::Ne, 3),
+            Tok::Lt => (BinOp::Lt, 4),
+            Tok::Gt => (BinOp::Gt, 4),
+            Tok::Le => (BinOp::Le, 4),
+            Tok::Ge => (BinOp::Ge, 4),
+            Tok::Plus => (BinOp::Add, 5),
+            Tok::Minus => (BinOp::Sub, 5),
+            Tok::Star => (BinOp::Mul, 6),
+            Tok::Slash => (BinOp::Div, 6),
+            Tok::Kw(Kw::Mod) => (BinOp::Mod, 6),
             _ => return None,
-        };
-        Some(op)
+        })
     }
 
-    fn binary(&mut self, level: usize) -> PResult<Expr> {
-        if level > 6 {
-            return self.unary();
-        }
-        let mut lhs = self.binary(level + 1)?;
+    /// Precedence climbing over the levels of the grammar above; all operators are
+    /// left-associative. Each link of a chain counts one nesting level.
+    fn binary(&mut self, min_level: usize) -> PResult<Expr> {
+        let mut lhs = self.unary()?;
         let mut links = 0;
-        while let Some(op) = self.level_op(level) {
+        let r = loop {
+            let Some((op, level)) = self.bin_op() else {
+                break Ok(lhs);
+            };
+            if level < min_level {
+                break Ok(lhs);
+            }
             self.bump();
             links += 1;
             if let Err(e) = self.enter() {
-                self.leave(links);
-                return Err(e);
+                break Err(e);
             }
             let rhs = match self.binary(level + 1) {
                 Ok(r) => r,
-                Err(e) => {
-                    self.leave(links);
-                    return Err(e);
-                }
+                Err(e) => break Err(e),
             };
             let span = lhs.span.to(rhs.span);
             lhs = Expr {
                 kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
                 span,
             };
-        }
+        };
         self.leave(links);
-        Ok(lhs)
+        r
     }
 
     fn unary(&mut self) -> PResult<Expr> {
