@@ -900,8 +900,12 @@ impl Checker {
                         }
                         p.place.off += (i - lo as i128) as u32 * strides[k];
                     } else {
+                        let src = match re {
+                            RExpr::Load(off) => IndexSrc::Var(off),
+                            re => IndexSrc::Expr(re),
+                        };
                         p.place.idx.push(IndexTerm {
-                            expr: re,
+                            src,
                             ty: t,
                             lo,
                             len,

@@ -95,6 +95,51 @@ fn real_to_int(x: f64, to: ElemTy, rounded: f64, span: Span) -> R<u64> {
     )
 }
 
+/// Integer arithmetic, range-checked against the result type (no i128 on the common path).
+#[inline(never)]
+fn int_bin(op: IOp, t: ElemTy, xr: u64, yr: u64, span: Span) -> R<u64> {
+    let x = decode_int(t, xr);
+    let y = decode_int(t, yr);
+    if (op == IOp::Div || op == IOp::Mod) && y == 0 {
+        let what = if op == IOp::Div { "division" } else { "MOD" };
+        return trap("E101", format!("integer {what} by zero"), span);
+    }
+    let r = if t == ElemTy::ULInt {
+        let (a, b) = (xr, yr);
+        match op {
+            IOp::Add => a.checked_add(b),
+            IOp::Sub => a.checked_sub(b),
+            IOp::Mul => a.checked_mul(b),
+            IOp::Div => Some(a / b),
+            IOp::Mod => Some(a % b),
+        }
+    } else {
+        let (a, b) = (x as i64, y as i64);
+        match op {
+            IOp::Add => a.checked_add(b),
+            IOp::Sub => a.checked_sub(b),
+            IOp::Mul => a.checked_mul(b),
+            IOp::Div => a.checked_div(b),
+            IOp::Mod => a.checked_rem(b),
+        }
+        .and_then(|r| encode_int(t, r as i128))
+    };
+    match r {
+        Some(v) => Ok(v),
+        None => {
+            let sym = match op {
+                IOp::Add => "+",
+                IOp::Sub => "-",
+                IOp::Mul => "*",
+                IOp::Div => "/",
+                IOp::Mod => "MOD",
+            };
+            overflow(t, format!("{x} {sym} {y}"), span)
+        }
+    }
+}
+
+#[inline(never)]
 pub(crate) fn convert(from: ElemTy, to: ElemTy, raw: u64, span: Span) -> R<u64> {
     if from.is_integral() {
         let v = decode_int(from, raw);
@@ -221,9 +266,19 @@ impl Exec<'_> {
             Root::Deref(off) => self.mem[(base + off) as usize] as u32,
         } + p.off;
         for term in &p.idx {
-            let i = decode_int(term.ty, self.eval(&term.expr, base)?);
-            let k = i - term.lo as i128;
-            if k < 0 || k >= term.len as i128 {
+            let raw = match &term.src {
+                IndexSrc::Var(off) => self.mem[(base + off) as usize],
+                IndexSrc::Expr(e) => self.eval(e, base)?,
+            };
+            // Every index type fits i64 except ULINT values above i64::MAX, which are out of
+            // bounds anyway (saturate them).
+            let i = if term.ty.is_signed() {
+                raw as i64
+            } else {
+                raw.min(i64::MAX as u64) as i64
+            };
+            let k = i.wrapping_sub(term.lo);
+            if i < term.lo || k >= term.len as i64 {
                 return trap(
                     "E102",
                     format!(
@@ -272,33 +327,9 @@ impl Exec<'_> {
             RExpr::NegF64(a) => (-f64v(self.eval(a, base)?)).to_bits(),
             RExpr::NegF32(a) => f32r(-f32v(self.eval(a, base)?)),
             RExpr::BinInt(op, t, a, b, span) => {
-                let x = decode_int(*t, self.eval(a, base)?);
-                let y = decode_int(*t, self.eval(b, base)?);
-                let r = match op {
-                    IOp::Add => Some(x + y),
-                    IOp::Sub => Some(x - y),
-                    IOp::Mul => x.checked_mul(y),
-                    IOp::Div | IOp::Mod => {
-                        if y == 0 {
-                            let what = if *op == IOp::Div { "division" } else { "MOD" };
-                            return trap("E101", format!("integer {what} by zero"), *span);
-                        }
-                        Some(if *op == IOp::Div { x / y } else { x % y })
-                    }
-                };
-                match r.and_then(|r| encode_int(*t, r)) {
-                    Some(v) => v,
-                    None => {
-                        let sym = match op {
-                            IOp::Add => "+",
-                            IOp::Sub => "-",
-                            IOp::Mul => "*",
-                            IOp::Div => "/",
-                            IOp::Mod => "MOD",
-                        };
-                        return overflow(*t, format!("{x} {sym} {y}"), *span);
-                    }
-                }
+                let x = self.eval(a, base)?;
+                let y = self.eval(b, base)?;
+                int_bin(*op, *t, x, y, *span)?
             }
             RExpr::NegInt(t, a, span) => {
                 let x = decode_int(*t, self.eval(a, base)?);
@@ -321,15 +352,19 @@ impl Exec<'_> {
                 convert(*from, *to, x, *span)?
             }
             RExpr::Std(op, args, span) => self.std(*op, args, *span, base)?,
-            RExpr::Call(c) => {
-                self.call(c, base)?;
-                let pd = &self.t.pous[c.pou as usize];
-                let off = pd.ret.map_or(0, |r| r.0);
-                self.mem[(self.fn_base[c.pou as usize] + off) as usize]
-            }
+            RExpr::Call(c) => self.call_value(c, base)?,
         })
     }
 
+    #[inline(never)]
+    fn call_value(&mut self, c: &RCall, base: u32) -> R<u64> {
+        self.call(c, base)?;
+        let pd = &self.t.pous[c.pou as usize];
+        let off = pd.ret.map_or(0, |r| r.0);
+        Ok(self.mem[(self.fn_base[c.pou as usize] + off) as usize])
+    }
+
+    #[inline(never)]
     fn std(&mut self, op: StdOp, args: &[RExpr], span: Span, base: u32) -> R<u64> {
         let x = self.eval(&args[0], base)?;
         Ok(match op {

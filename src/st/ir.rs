@@ -270,9 +270,17 @@ pub enum StdOp {
     TruncF64,
 }
 
+/// Where an array index comes from.
+#[derive(Clone, Debug)]
+pub enum IndexSrc {
+    /// A plain frame variable (the common `a[i]`): read directly.
+    Var(u32),
+    Expr(RExpr),
+}
+
 #[derive(Clone, Debug)]
 pub struct IndexTerm {
-    pub expr: RExpr,
+    pub src: IndexSrc,
     pub ty: ElemTy,
     pub lo: i64,
     pub len: u32,

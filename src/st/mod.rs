@@ -398,8 +398,10 @@ impl<'p> Machine<'p> {
         }
     }
 
+    /// Read an elementary value (a slot from another machine reads as zero).
     pub fn read(&self, slot: Slot) -> Value {
-        Value::from_raw(slot.ty, self.mem[slot.addr as usize])
+        let raw = self.mem.get(slot.addr as usize).copied().unwrap_or(0);
+        Value::from_raw(slot.ty, raw)
     }
 
     /// Write an elementary value; its type must match the slot's type exactly.
@@ -421,7 +423,10 @@ impl<'p> Machine<'p> {
         {
             return Err(host_err("enumeration ordinal out of range"));
         }
-        self.mem[slot.addr as usize] = v.to_raw();
+        match self.mem.get_mut(slot.addr as usize) {
+            Some(cell) => *cell = v.to_raw(),
+            None => return Err(host_err("slot does not belong to this machine")),
+        }
         Ok(())
     }
 
