@@ -744,3 +744,76 @@ fn camgen_style_program_runs() {
     assert!(d.iter().any(|(n, _)| n == "Diff.Tau[3]"));
     assert!(d.iter().any(|(n, _)| n == "RefModel[1]"));
 }
+
+#[test]
+fn lexer_tokens_have_byte_spans() {
+    use camgen::st::lexer::{Lit, Tok, lex};
+    let toks = lex("x:=LREAL#1.5; (* c *) y := 16#FF // z\n0..9").unwrap();
+    let got: Vec<(Tok, u32, u32)> = toks
+        .iter()
+        .map(|t| (t.tok.clone(), t.span.start, t.span.end))
+        .collect();
+    assert_eq!(got[0], (Tok::Ident("x".into()), 0, 1));
+    assert_eq!(got[1], (Tok::Assign, 1, 3));
+    assert_eq!(
+        got[2],
+        (
+            Tok::Typed {
+                ty: "LREAL".into(),
+                neg: false,
+                lit: Lit::Real("1.5".into())
+            },
+            3,
+            12
+        )
+    );
+    assert_eq!(got[6], (Tok::Int(255), 27, 32));
+    assert_eq!(got[7], (Tok::Int(0), 38, 39));
+    assert_eq!(got[8], (Tok::DotDot, 39, 41));
+    assert_eq!(got.last().unwrap().0, Tok::Eof);
+    assert_eq!(lex("(* open").unwrap_err().code(), "E001");
+    assert_eq!(lex("1.0E").unwrap_err().code(), "E001");
+}
+
+#[test]
+fn retain_sections_aggregate_inputs_and_arrays_of_instances() {
+    let src = "
+FUNCTION_BLOCK Avg
+VAR_INPUT v : ARRAY[0..2] OF REAL; END_VAR
+VAR_OUTPUT RETAIN m : REAL; END_VAR
+VAR_OUTPUT n : DINT; END_VAR
+m := (v[0] + v[1] + v[2]) / REAL#3.0;
+n := n + 1;
+END_FUNCTION_BLOCK
+PROGRAM P
+VAR RETAIN keep : DINT; END_VAR
+VAR
+    a : ARRAY[0..1] OF Avg;
+    d : ARRAY[0..2] OF REAL := [REAL#1.0, REAL#2.0, REAL#4.5];
+    i : DINT;
+    r : REAL;
+END_VAR
+FOR i := 0 TO 1 DO
+    a[i](v := d);
+    d[0] := d[0] + REAL#1.0;
+END_FOR;
+a[1]();
+r := a[0].m + a[1].m;
+keep := a[0].n * 10 + a[1].n;
+END_PROGRAM";
+    let p = prog(src);
+    let mut m = Machine::new(&p);
+    let id = m.alloc("P").unwrap();
+    m.call(id, &[]).unwrap();
+    let (m0, m1) = ((1.0f32 + 2.0 + 4.5) / 3.0, (2.0f32 + 2.0 + 4.5) / 3.0);
+    assert_eq!(m.read(m.path(id, "r").unwrap()), Value::Real(m0 + m1));
+    assert_eq!(m.read(m.path(id, "keep").unwrap()), Value::DInt(12));
+}
+
+#[test]
+fn literal_ranges_are_checked() {
+    assert_eq!(err_code(&pbody("a : LREAL;", "a := 1.0E400;")), ["E013"]);
+    assert_eq!(err_code(&pbody("a : REAL;", "a := 1.0E39;")), ["E013"]);
+    assert_eq!(err_code(&pbody("a : UINT;", "a := -1;")), ["E013"]);
+    assert_eq!(err_code(&pbody("a : BYTE;", "a := 256;")), ["E013"]);
+}
