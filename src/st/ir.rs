@@ -270,9 +270,17 @@ pub enum StdOp {
     TruncF64,
 }
 
+/// Where an array index comes from.
+#[derive(Clone, Debug)]
+pub enum IndexSrc {
+    /// A plain frame variable (the common `a[i]`): read directly.
+    Var(u32),
+    Expr(RExpr),
+}
+
 #[derive(Clone, Debug)]
 pub struct IndexTerm {
-    pub expr: RExpr,
+    pub src: IndexSrc,
     pub ty: ElemTy,
     pub lo: i64,
     pub len: u32,
@@ -335,6 +343,9 @@ pub struct RCall {
     pub span: Span,
 }
 
+/// One CASE arm: inclusive label ranges and the statements to run.
+pub type CaseArm = (Vec<(i128, i128)>, Vec<RStmt>);
+
 #[derive(Clone, Debug)]
 pub enum RStmt {
     /// Store into a frame slot without indexing.
@@ -354,7 +365,7 @@ pub enum RStmt {
     Case {
         sel: RExpr,
         ty: ElemTy,
-        arms: Vec<(Vec<(i128, i128)>, Vec<RStmt>)>,
+        arms: Vec<CaseArm>,
         els: Vec<RStmt>,
     },
     For {
