@@ -5,6 +5,7 @@
 //! Data flow (see DESIGN.md): argv/config -> [`params::Params`] -> [`plan::Plan`] -> native,
 //! emitters, simulator -> verify.
 
+pub mod cbuild;
 pub mod cli;
 pub mod emit;
 pub mod identify;

@@ -213,7 +213,8 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
         .build("fault");
 
     // Exceptional paths, in order, on a healthy signal.
-    let ev = signal_config(plan, (r + 8) * n, seed + 2, None).generate()?;
+    // Segments 0 ..= r + 8 are used one by one below, then one more buffer after Relearn.
+    let ev = signal_config(plan, (r + 10) * n, seed + 2, None).generate()?;
     let (t, f) = (&ev.torque, &ev.boundary);
     let mut torque = t.clone();
     let nan_at = (r + 1) * n + n / 3;

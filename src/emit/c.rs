@@ -1,1 +1,1140 @@
-//! C function blocks. Filled in by its own change.
+//! C function blocks: `<Prefix>.h` and `<Prefix>.c`, plain C99 in the B&R ANSI C calling
+//! convention (every block is a struct and `void Name(struct Name* inst)`; inputs and outputs are
+//! members, VAR_IN_OUT is a pointer member).
+//!
+//! The member tables below are the single description of every block's interface and state: the
+//! header template prints the struct declarations from them, and [`dump_items`] expands them into
+//! the (ST path, C expression) pairs the test driver prints, so both follow one list.
+
+use askama::Template;
+
+use crate::params::RealKind;
+use crate::plan::{ERR_NONE, ERROR_CODES, Plan, STATE_DISABLED, STATE_LEARNING, STATE_MONITORING};
+
+/// The C type of a member, which decides how the driver prints it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// REAL/LREAL: `float` or `double`, printed by bit pattern.
+    Real,
+    /// DINT: `int32_t`, printed sign-extended.
+    Dint,
+    /// UDINT: `uint32_t`.
+    Udint,
+    /// BOOL: C99 `bool`, printed 0/1.
+    Bool,
+    /// An instance of another block (the monitor's `Diff` and `Oriv`).
+    Block(BlockId),
+    /// A pointer to the shared buffer (VAR_IN_OUT); never printed.
+    BufferRef,
+}
+
+/// The generated blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockId {
+    /// `<P>_Buffer`.
+    Buffer,
+    /// `<P>_Diff`.
+    Diff,
+    /// `<P>_Oriv`.
+    Oriv,
+    /// `<P>_Sampler`.
+    Sampler,
+    /// `<P>_Monitor`.
+    Monitor,
+}
+
+/// The IEC variable section a member belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// VAR_INPUT.
+    Input,
+    /// VAR_IN_OUT.
+    InOut,
+    /// VAR_OUTPUT.
+    Output,
+    /// VAR RETAIN.
+    Retain,
+    /// VAR (internal state).
+    Var,
+    /// A member of a plain STRUCT.
+    Field,
+}
+
+impl Section {
+    fn title(self) -> &'static str {
+        match self {
+            Section::Input => "VAR_INPUT",
+            Section::InOut => "VAR_IN_OUT",
+            Section::Output => "VAR_OUTPUT",
+            Section::Retain => "VAR RETAIN (keep in retentive memory)",
+            Section::Var => "VAR (internal state)",
+            Section::Field => "",
+        }
+    }
+}
+
+/// One struct member: its ST name, type, array sizes and meaning.
+#[derive(Clone, Debug)]
+pub struct Member {
+    /// The ST name, also the C member name.
+    pub name: &'static str,
+    /// The type.
+    pub kind: Kind,
+    /// Array dimensions: (size macro, value).
+    pub dims: Vec<(String, usize)>,
+    /// Section.
+    pub section: Section,
+    /// Whether the member is part of the compared state (inputs and the sample banks are not).
+    pub dumped: bool,
+    /// One-line description.
+    pub doc: &'static str,
+}
+
+/// Names and constants the tables and templates share.
+struct Ctx {
+    upper: String,
+}
+
+impl Ctx {
+    fn new(plan: &Plan) -> Self {
+        Ctx {
+            upper: plan.params.name.to_uppercase(),
+        }
+    }
+
+    fn mac(&self, what: &str) -> String {
+        format!("{}_{what}", self.upper)
+    }
+
+    fn dim(&self, what: &str, value: usize) -> (String, usize) {
+        (self.mac(what), value)
+    }
+}
+
+fn member(
+    name: &'static str,
+    kind: Kind,
+    dims: Vec<(String, usize)>,
+    section: Section,
+    doc: &'static str,
+) -> Member {
+    let dumped = !matches!(section, Section::Input | Section::InOut);
+    Member {
+        name,
+        kind,
+        dims,
+        section,
+        dumped,
+        doc,
+    }
+}
+
+/// The members of a block, in declaration order.
+pub fn members(plan: &Plan, block: BlockId) -> Vec<Member> {
+    use Kind::*;
+    use Section::*;
+    let c = Ctx::new(plan);
+    let n = || vec![c.dim("ORDER", plan.n)];
+    let none = Vec::new;
+    match block {
+        BlockId::Buffer => {
+            let bank = || vec![c.dim("BANKS", 2), c.dim("BUFFER_SIZE", plan.params.buffer)];
+            vec![
+                Member {
+                    dumped: false,
+                    ..member("Sample", Real, bank(), Field, "torque samples per bank")
+                },
+                Member {
+                    dumped: false,
+                    ..member(
+                        "Boundary",
+                        Bool,
+                        bank(),
+                        Field,
+                        "segment-boundary flags per sample",
+                    )
+                },
+                member(
+                    "Full",
+                    Bool,
+                    vec![c.dim("BANKS", 2)],
+                    Field,
+                    "TRUE: the bank is complete and belongs to the monitor",
+                ),
+                member(
+                    "Overruns",
+                    Udint,
+                    none(),
+                    Field,
+                    "times the sampler found the next bank still full (saturating)",
+                ),
+                member(
+                    "Dropped",
+                    Udint,
+                    none(),
+                    Field,
+                    "samples dropped while waiting for the monitor (saturating)",
+                ),
+            ]
+        }
+        BlockId::Diff => vec![
+            member("X", Real, none(), Input, "torque sample"),
+            member(
+                "Boundary",
+                Bool,
+                none(),
+                Input,
+                "TRUE on the first sample of a segment",
+            ),
+            member(
+                "Y",
+                Real,
+                none(),
+                Output,
+                "the D-th difference (0 while not valid)",
+            ),
+            member("Valid", Bool, none(), Output, "Y is a valid difference"),
+            member(
+                "Tau",
+                Real,
+                vec![c.dim("TAU_LEN", plan.tau_len)],
+                Var,
+                "tau(t) .. tau(t - D), newest first",
+            ),
+            member(
+                "Run",
+                Dint,
+                none(),
+                Var,
+                "samples since the segment start, saturating at D + 1",
+            ),
+        ],
+        BlockId::Oriv => vec![
+            member(
+                "Restart",
+                Bool,
+                none(),
+                Input,
+                "TRUE: reset the whole state first",
+            ),
+            member("Y", Real, none(), Input, "the difference y(t)"),
+            member(
+                "Valid",
+                Bool,
+                none(),
+                Input,
+                "y(t) is valid; FALSE empties the window",
+            ),
+            member("Theta", Real, n(), Output, "the estimate [a1 .. an]"),
+            member(
+                "Updates",
+                Udint,
+                none(),
+                Output,
+                "updates since the last restart",
+            ),
+            member(
+                "Fault",
+                Bool,
+                none(),
+                Output,
+                "det(S) was zero or not finite; no updates until restart",
+            ),
+            member(
+                "History",
+                Real,
+                vec![c.dim("WINDOW", plan.window)],
+                Var,
+                "y(t) .. y(t - D - m), newest first",
+            ),
+            member(
+                "Run",
+                Dint,
+                none(),
+                Var,
+                "consecutive valid differences, saturating at D + m + 1",
+            ),
+            member(
+                "P",
+                Real,
+                vec![c.dim("ORDER", plan.n), c.dim("ORDER", plan.n)],
+                Var,
+                "P, n x n",
+            ),
+            member(
+                "R",
+                Real,
+                vec![c.dim("INSTRUMENTS", plan.m), c.dim("ORDER", plan.n)],
+                Var,
+                "R = sum z phi^T, m x n",
+            ),
+            member(
+                "Rho",
+                Real,
+                vec![c.dim("INSTRUMENTS", plan.m)],
+                Var,
+                "rho = sum z y, m",
+            ),
+        ],
+        BlockId::Sampler => vec![
+            member(
+                "Enable",
+                Bool,
+                none(),
+                Input,
+                "FALSE: writing restarts at the bank's start",
+            ),
+            member(
+                "Torque",
+                Real,
+                none(),
+                Input,
+                "the torque sample of this cycle",
+            ),
+            member(
+                "Boundary",
+                Bool,
+                none(),
+                Input,
+                "TRUE on the first sample of a cam segment (FALSE if unwired)",
+            ),
+            member(
+                "Buf",
+                BufferRef,
+                none(),
+                InOut,
+                "the double buffer shared with the monitor",
+            ),
+            member(
+                "Overrun",
+                Bool,
+                none(),
+                Output,
+                "samples are being dropped: the monitor still holds the next bank",
+            ),
+            member("Bank", Dint, none(), Var, "the bank being written (0 or 1)"),
+            member("Pos", Dint, none(), Var, "the next index in that bank"),
+        ],
+        BlockId::Monitor => vec![
+            member("Enable", Bool, none(), Input, "runs while TRUE"),
+            member(
+                "Threshold",
+                Real,
+                none(),
+                Input,
+                "NRMSE threshold, finite and > 0",
+            ),
+            member(
+                "Acknowledge",
+                Bool,
+                none(),
+                Input,
+                "rising edge: clears the latched fault",
+            ),
+            member(
+                "Relearn",
+                Bool,
+                none(),
+                Input,
+                "rising edge: forgets the reference, learns a new one",
+            ),
+            member(
+                "LoadReference",
+                Bool,
+                none(),
+                Input,
+                "rising edge: takes ExtReference as the reference",
+            ),
+            member(
+                "ExtReference",
+                Real,
+                n(),
+                Input,
+                "an externally stored reference",
+            ),
+            member(
+                "Buf",
+                BufferRef,
+                none(),
+                InOut,
+                "the double buffer shared with the sampler",
+            ),
+            member(
+                "Valid",
+                Bool,
+                none(),
+                Output,
+                "outputs usable: enabled, no error, a model exists",
+            ),
+            member("Busy", Bool, none(), Output, "enabled and working"),
+            member(
+                "Error",
+                Bool,
+                none(),
+                Output,
+                "an error is present, see ErrorID",
+            ),
+            member(
+                "ErrorID",
+                Dint,
+                none(),
+                Output,
+                "the error code, 0 when none",
+            ),
+            member(
+                "State",
+                Dint,
+                none(),
+                Output,
+                "0 disabled, 1 learning, 2 monitoring",
+            ),
+            member(
+                "ModelCount",
+                Udint,
+                none(),
+                Output,
+                "models identified (saturating)",
+            ),
+            member("Model", Real, n(), Output, "the last model theta"),
+            member("Reference", Real, n(), Output, "the reference model"),
+            member(
+                "ReferenceValid",
+                Bool,
+                none(),
+                Output,
+                "the reference is complete",
+            ),
+            member(
+                "Indices",
+                Real,
+                n(),
+                Output,
+                "|theta_i - ref_i| / |ref_i| of the last model",
+            ),
+            member("Nrmse", Real, none(), Output, "NRMSE of the last model"),
+            member("Fault", Bool, none(), Output, "the latched fault"),
+            member(
+                "Overruns",
+                Udint,
+                none(),
+                Output,
+                "overrun events of the sampler",
+            ),
+            member(
+                "Dropped",
+                Udint,
+                none(),
+                Output,
+                "samples the sampler dropped",
+            ),
+            member(
+                "Updates",
+                Udint,
+                none(),
+                Output,
+                "ORIV updates in the last model",
+            ),
+            member("RefModel", Real, n(), Retain, "the reference"),
+            member(
+                "RefSum",
+                Real,
+                n(),
+                Retain,
+                "sum of the learning models so far",
+            ),
+            member("RefCount", Dint, none(), Retain, "learning models so far"),
+            member(
+                "RefValid",
+                Bool,
+                none(),
+                Retain,
+                "the reference is complete",
+            ),
+            member("Latched", Bool, none(), Retain, "the latched fault"),
+            member(
+                "Diff",
+                Block(BlockId::Diff),
+                none(),
+                Var,
+                "the differencer instance",
+            ),
+            member(
+                "Oriv",
+                Block(BlockId::Oriv),
+                none(),
+                Var,
+                "the ORIV instance",
+            ),
+            member(
+                "Bank",
+                Dint,
+                none(),
+                Var,
+                "the bank being processed (0 or 1)",
+            ),
+            member("Pos", Dint, none(), Var, "the next sample of that bank"),
+            member(
+                "Above",
+                Dint,
+                none(),
+                Var,
+                "consecutive models above the threshold, saturating at C",
+            ),
+            member("ErrorCode", Dint, none(), Var, "the current error code"),
+            member(
+                "AckPrev",
+                Bool,
+                none(),
+                Var,
+                "Acknowledge of the previous call",
+            ),
+            member(
+                "RelearnPrev",
+                Bool,
+                none(),
+                Var,
+                "Relearn of the previous call",
+            ),
+            member(
+                "LoadPrev",
+                Bool,
+                none(),
+                Var,
+                "LoadReference of the previous call",
+            ),
+        ],
+    }
+}
+
+/// The C name of a block.
+pub fn block_name(plan: &Plan, block: BlockId) -> &str {
+    let names = &plan.names;
+    match block {
+        BlockId::Buffer => &names.buffer,
+        BlockId::Diff => &names.diff,
+        BlockId::Oriv => &names.oriv,
+        BlockId::Sampler => &names.sampler,
+        BlockId::Monitor => &names.monitor,
+    }
+}
+
+/// The C float type of the plan.
+pub fn real_type(kind: RealKind) -> &'static str {
+    match kind {
+        RealKind::Lreal => "double",
+        RealKind::Real => "float",
+    }
+}
+
+/// A real literal in shortest round-trip form, rounded to the plan's type first, with `f` for
+/// float. Rust's `{:?}` prints the shortest digits that read back to the same value and always
+/// keeps a decimal point or an exponent, so the literal is a floating constant in C.
+pub fn real_literal(x: f64, kind: RealKind) -> String {
+    let text = match kind {
+        RealKind::Lreal => format!("{x:?}"),
+        RealKind::Real => format!("{:?}f", x as f32),
+    };
+    debug_assert!(text.contains('.') || text.contains('e'));
+    text
+}
+
+/// One printed value of the test driver: ST path, the driver's print function, C expression.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DumpItem {
+    /// The path as native's `Dump` names it (`Oriv.P[0,1]`).
+    pub path: String,
+    /// `put_real`, `put_dint`, `put_udint` or `put_bool`.
+    pub put: &'static str,
+    /// The C lvalue (`m->Oriv.P[0][1]`).
+    pub expr: String,
+}
+
+/// Expands the dumped members of `block` under ST prefix `path` and C prefix `expr`.
+pub fn dump_items(plan: &Plan, block: BlockId, path: &str, expr: &str, out: &mut Vec<DumpItem>) {
+    for m in members(plan, block).into_iter().filter(|m| m.dumped) {
+        let put = match m.kind {
+            Kind::Real => "put_real",
+            Kind::Dint => "put_dint",
+            Kind::Udint => "put_udint",
+            Kind::Bool => "put_bool",
+            Kind::Block(inner) => {
+                let (p, e) = (format!("{path}{}.", m.name), format!("{expr}{}.", m.name));
+                dump_items(plan, inner, &p, &e, out);
+                continue;
+            }
+            Kind::BufferRef => continue,
+        };
+        let mut index: Vec<Vec<usize>> = vec![vec![]];
+        for (_, size) in &m.dims {
+            index = index
+                .into_iter()
+                .flat_map(|prefix| {
+                    (0..*size).map(move |i| {
+                        let mut v = prefix.clone();
+                        v.push(i);
+                        v
+                    })
+                })
+                .collect();
+        }
+        for ix in index {
+            let (st, c) = if ix.is_empty() {
+                (String::new(), String::new())
+            } else {
+                let st: Vec<String> = ix.iter().map(usize::to_string).collect();
+                let c: String = ix.iter().map(|i| format!("[{i}]")).collect();
+                (format!("[{}]", st.join(",")), c)
+            };
+            out.push(DumpItem {
+                path: format!("{path}{}{st}", m.name),
+                put,
+                expr: format!("{expr}{}{c}", m.name),
+            });
+        }
+    }
+}
+
+/// Arithmetic operations of the canonical order (module docs of [`crate::native`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OpCount {
+    /// Additions and subtractions.
+    pub add: usize,
+    /// Multiplications.
+    pub mul: usize,
+    /// Divisions.
+    pub div: usize,
+    /// Square roots.
+    pub sqrt: usize,
+}
+
+impl OpCount {
+    /// All floating-point operations.
+    pub fn total(&self) -> usize {
+        self.add + self.mul + self.div + self.sqrt
+    }
+}
+
+/// Operations of the differencer per sample: `Tau[0] + c1*Tau[1] + ... + cD*Tau[D]`.
+pub fn ops_per_difference(plan: &Plan) -> OpCount {
+    OpCount {
+        add: plan.d,
+        mul: plan.d,
+        ..OpCount::default()
+    }
+}
+
+/// Operations of one ORIV update (steps 6 to 17; the negations forming phi, z and the inverse
+/// are sign flips and not counted), with n = `plan.n`, m = `plan.m`.
+pub fn ops_per_update(plan: &Plan) -> OpCount {
+    let (n, m) = (plan.n, plan.m);
+    let zz_zr = 2 * m; // step 6: two products, two sums per k
+    let eta = n * m; // step 7
+    let pe_pp = 2 * n * n; // step 8
+    let s = 4 * n; // step 9
+    let k = 2 * n; // step 12: k0, k1 have two products and one sum each
+    let r = 2 * n; // step 13
+    let theta = n; // step 14: two products, one sum, one accumulation
+    let ep_fp = 2 * n * n; // step 15
+    let p = n * n; // step 16: two products, one sum, one subtraction
+    let r_rho = m * n + m; // step 17
+    OpCount {
+        add: zz_zr + eta + pe_pp + s + 3 + 1 + k + r + 2 + 2 * theta + ep_fp + 2 * p + r_rho,
+        mul: zz_zr + eta + pe_pp + s + 2 + 2 * k + r + 2 * theta + ep_fp + 2 * p + r_rho,
+        div: 4,
+        sqrt: 0,
+    }
+}
+
+/// Operations per sample in steady state: one difference and one ORIV update.
+pub fn ops_per_sample(plan: &Plan) -> OpCount {
+    let (d, u) = (ops_per_difference(plan), ops_per_update(plan));
+    OpCount {
+        add: d.add + u.add,
+        mul: d.mul + u.mul,
+        div: d.div + u.div,
+        sqrt: d.sqrt + u.sqrt,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Views
+// ---------------------------------------------------------------------------------------------
+
+/// A `#define` line.
+pub struct Define {
+    name: String,
+    value: String,
+    doc: String,
+}
+
+/// A declared struct member.
+pub struct MemberView {
+    decl: String,
+    doc: &'static str,
+}
+
+/// A group of members under one section comment.
+pub struct SectionView {
+    title: &'static str,
+    members: Vec<MemberView>,
+}
+
+/// A block's struct (and function, unless it is the buffer).
+pub struct BlockView {
+    name: String,
+    doc: String,
+    sections: Vec<SectionView>,
+    function: bool,
+}
+
+/// A parameter line of the header comment.
+pub struct ParamLine {
+    name: &'static str,
+    value: String,
+}
+
+/// A row of the error table, its meaning wrapped into comment lines.
+pub struct ErrorRow {
+    define: String,
+    code: String,
+    meaning: Vec<String>,
+}
+
+/// Splits `text` into lines of at most `width` characters at spaces.
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if line.len() + 1 + word.len() <= width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// One term `op factor Tau[index]` of the difference.
+pub struct Term {
+    op: &'static str,
+    factor: String,
+    index: usize,
+}
+
+/// Values shared by both files.
+pub struct Common {
+    prefix: String,
+    upper: String,
+    version: &'static str,
+    real: &'static str,
+    real_name: &'static str,
+    zero: String,
+    one: String,
+    fabs: &'static str,
+    sqrt: &'static str,
+    buffer: String,
+    diff: String,
+    oriv: String,
+    sampler: String,
+    monitor: String,
+}
+
+/// `<Prefix>.h`.
+#[derive(Template)]
+#[template(path = "c/blocks.h", escape = "none")]
+pub struct Header {
+    c: Common,
+    guard: String,
+    params: Vec<ParamLine>,
+    defines: Vec<Define>,
+    errors: Vec<ErrorRow>,
+    blocks: Vec<BlockView>,
+}
+
+/// `<Prefix>.c`.
+#[derive(Template)]
+#[template(path = "c/blocks.c", escape = "none")]
+pub struct Source {
+    c: Common,
+    terms: Vec<Term>,
+    real_max: String,
+    order: String,
+    instruments: String,
+    window: String,
+    tau_len: String,
+    diff_order: String,
+    lag: String,
+    buffer_size: String,
+    slice: String,
+    ref_models: String,
+    psi_name: String,
+    confirm: String,
+    count_max: String,
+    err_none: String,
+    err_sample: String,
+    err_numeric: String,
+    err_no_updates: String,
+    err_threshold: String,
+    err_reference: String,
+    state_disabled: String,
+    state_learning: String,
+    state_monitoring: String,
+}
+
+/// The test driver (reads a scenario on stdin, prints bit patterns).
+#[derive(Template)]
+#[template(path = "c/driver.c", escape = "none")]
+pub struct Driver {
+    c: Common,
+    order: String,
+    real_bits: &'static str,
+    outputs: Vec<DumpItem>,
+    state: Vec<DumpItem>,
+}
+
+/// The timing driver of the benchmark (reads torque samples, times the pipeline).
+#[derive(Template)]
+#[template(path = "c/bench.c", escape = "none")]
+pub struct Bench {
+    c: Common,
+    real_bits: &'static str,
+    every: usize,
+    threshold: String,
+    count_max_ticks: usize,
+}
+
+fn common(plan: &Plan) -> Common {
+    let kind = plan.params.real;
+    let names = &plan.names;
+    let lreal = kind == RealKind::Lreal;
+    Common {
+        prefix: plan.params.name.clone(),
+        upper: plan.params.name.to_uppercase(),
+        version: env!("CARGO_PKG_VERSION"),
+        real: real_type(kind),
+        real_name: kind.st_name(),
+        zero: real_literal(0.0, kind),
+        one: real_literal(1.0, kind),
+        fabs: if lreal { "fabs" } else { "fabsf" },
+        sqrt: if lreal { "sqrt" } else { "sqrtf" },
+        buffer: names.buffer.clone(),
+        diff: names.diff.clone(),
+        oriv: names.oriv.clone(),
+        sampler: names.sampler.clone(),
+        monitor: names.monitor.clone(),
+    }
+}
+
+fn c_type(plan: &Plan, kind: Kind) -> String {
+    match kind {
+        Kind::Real => real_type(plan.params.real).to_string(),
+        Kind::Dint => "int32_t".into(),
+        Kind::Udint => "uint32_t".into(),
+        Kind::Bool => "bool".into(),
+        Kind::Block(b) => format!("struct {}", block_name(plan, b)),
+        Kind::BufferRef => format!("struct {}*", plan.names.buffer),
+    }
+}
+
+fn block_view(plan: &Plan, block: BlockId, doc: String) -> BlockView {
+    let mut sections: Vec<SectionView> = Vec::new();
+    for m in members(plan, block) {
+        let dims: String = m.dims.iter().map(|(mac, _)| format!("[{mac}]")).collect();
+        let view = MemberView {
+            decl: format!("{} {}{dims};", c_type(plan, m.kind), m.name),
+            doc: m.doc,
+        };
+        match sections.last_mut() {
+            Some(s) if s.title == m.section.title() => s.members.push(view),
+            _ => sections.push(SectionView {
+                title: m.section.title(),
+                members: vec![view],
+            }),
+        }
+    }
+    BlockView {
+        name: block_name(plan, block).to_string(),
+        doc,
+        sections,
+        function: block != BlockId::Buffer,
+    }
+}
+
+fn header(plan: &Plan) -> Header {
+    let c = Ctx::new(plan);
+    let p = &plan.params;
+    let kind = p.real;
+    let def = |name: &str, value: String, doc: &str| Define {
+        name: c.mac(name),
+        value,
+        doc: doc.to_string(),
+    };
+    let mut defines = vec![
+        def("ORDER", plan.n.to_string(), "AR order n"),
+        def("INSTRUMENTS", plan.m.to_string(), "instruments m = n + q"),
+        def("DIFF_ORDER", plan.d.to_string(), "difference order D"),
+        def("TAU_LEN", plan.tau_len.to_string(), "torque history D + 1"),
+        def("WINDOW", plan.window.to_string(), "ORIV window D + m + 1"),
+        def("LAG", plan.lag.to_string(), "z(t) starts at y(t - LAG)"),
+        def("BANKS", "2".into(), "banks of the double buffer"),
+        def("BUFFER_SIZE", p.buffer.to_string(), "samples per bank N"),
+        def("SLICE", p.slice.to_string(), "samples per monitor call S"),
+        def(
+            "REF_MODELS",
+            p.ref_models.to_string(),
+            "models averaged into the reference R",
+        ),
+        def(
+            "CONFIRM",
+            p.confirm.to_string(),
+            "models above the threshold to latch C",
+        ),
+        def(
+            "PSI",
+            real_literal(p.psi, kind),
+            "initial covariance P(0) = psi * I",
+        ),
+        def(
+            "THRESHOLD_DEFAULT",
+            real_literal(p.threshold, kind),
+            "suggested Threshold input",
+        ),
+        def(
+            "REAL_MAX",
+            real_literal(
+                match kind {
+                    RealKind::Lreal => f64::MAX,
+                    RealKind::Real => f32::MAX as f64,
+                },
+                kind,
+            ),
+            "largest finite value: fabs(x) <= it is the finiteness test (FALSE for NaN)",
+        ),
+        def(
+            "COUNT_MAX",
+            "UINT32_MAX".into(),
+            "saturation value of the UDINT counters",
+        ),
+        def("ERR_NONE", ERR_NONE.to_string(), "no error"),
+    ];
+    for e in ERROR_CODES {
+        let short = e.meaning.split(';').next().unwrap_or(e.meaning);
+        defines.push(def(e.name, format!("0x{:X}", e.code), short));
+    }
+    for (name, value, doc) in [
+        ("STATE_DISABLED", STATE_DISABLED, "State: not enabled"),
+        (
+            "STATE_LEARNING",
+            STATE_LEARNING,
+            "State: learning the reference",
+        ),
+        (
+            "STATE_MONITORING",
+            STATE_MONITORING,
+            "State: comparing with the reference",
+        ),
+    ] {
+        defines.push(def(name, value.to_string(), doc));
+    }
+    let params = vec![
+        ParamLine {
+            name: "order n",
+            value: p.order.to_string(),
+        },
+        ParamLine {
+            name: "extra instruments q",
+            value: p.q.to_string(),
+        },
+        ParamLine {
+            name: "difference order D",
+            value: format!(
+                "{} (cam polynomial degree {})",
+                p.diff_order,
+                p.diff_order + 1
+            ),
+        },
+        ParamLine {
+            name: "buffer N",
+            value: p.buffer.to_string(),
+        },
+        ParamLine {
+            name: "reference models R",
+            value: p.ref_models.to_string(),
+        },
+        ParamLine {
+            name: "threshold Th",
+            value: format!("{:?}", p.threshold),
+        },
+        ParamLine {
+            name: "psi",
+            value: format!("{:?}", p.psi),
+        },
+        ParamLine {
+            name: "real",
+            value: format!("{} ({})", kind.st_name(), real_type(kind)),
+        },
+        ParamLine {
+            name: "slice S",
+            value: p.slice.to_string(),
+        },
+        ParamLine {
+            name: "confirm C",
+            value: p.confirm.to_string(),
+        },
+        ParamLine {
+            name: "name",
+            value: p.name.clone(),
+        },
+    ];
+    let errors = ERROR_CODES
+        .iter()
+        .map(|e| ErrorRow {
+            define: c.mac(e.name),
+            code: format!("0x{:X}", e.code),
+            meaning: wrap(e.meaning, 80),
+        })
+        .collect();
+    let names = &plan.names;
+    let blocks = vec![
+        block_view(
+            plan,
+            BlockId::Buffer,
+            "The double buffer: the sampler fills one bank while the monitor reads the other."
+                .into(),
+        ),
+        block_view(
+            plan,
+            BlockId::Diff,
+            format!(
+                "The differencer: Y = the difference of order {} of X.",
+                plan.d
+            ),
+        ),
+        block_view(
+            plan,
+            BlockId::Oriv,
+            "The overdetermined recursive instrumental-variable estimator.".into(),
+        ),
+        block_view(
+            plan,
+            BlockId::Sampler,
+            format!(
+                "Fast task: copies one sample per call into {}.",
+                names.buffer
+            ),
+        ),
+        block_view(
+            plan,
+            BlockId::Monitor,
+            format!(
+                "Slow task: identifies one model per full bank, at most {} samples per call.",
+                p.slice
+            ),
+        ),
+    ];
+    Header {
+        c: common(plan),
+        guard: format!("{}_H", c.upper),
+        params,
+        defines,
+        errors,
+        blocks,
+    }
+}
+
+fn source(plan: &Plan) -> Source {
+    let c = Ctx::new(plan);
+    let kind = plan.params.real;
+    let terms = plan
+        .binomial
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(index, &b)| Term {
+            op: if b < 0 { "-" } else { "+" },
+            factor: if b.abs() == 1 {
+                String::new()
+            } else {
+                format!("{} * ", real_literal(b.abs() as f64, kind))
+            },
+            index,
+        })
+        .collect();
+    Source {
+        c: common(plan),
+        terms,
+        real_max: c.mac("REAL_MAX"),
+        order: c.mac("ORDER"),
+        instruments: c.mac("INSTRUMENTS"),
+        window: c.mac("WINDOW"),
+        tau_len: c.mac("TAU_LEN"),
+        diff_order: c.mac("DIFF_ORDER"),
+        lag: c.mac("LAG"),
+        buffer_size: c.mac("BUFFER_SIZE"),
+        slice: c.mac("SLICE"),
+        ref_models: c.mac("REF_MODELS"),
+        confirm: c.mac("CONFIRM"),
+        psi_name: c.mac("PSI"),
+        count_max: c.mac("COUNT_MAX"),
+        err_none: c.mac("ERR_NONE"),
+        err_sample: c.mac("ERR_SAMPLE"),
+        err_numeric: c.mac("ERR_NUMERIC"),
+        err_no_updates: c.mac("ERR_NO_UPDATES"),
+        err_threshold: c.mac("ERR_THRESHOLD"),
+        err_reference: c.mac("ERR_REFERENCE"),
+        state_disabled: c.mac("STATE_DISABLED"),
+        state_learning: c.mac("STATE_LEARNING"),
+        state_monitoring: c.mac("STATE_MONITORING"),
+    }
+}
+
+fn real_bits(kind: RealKind) -> &'static str {
+    match kind {
+        RealKind::Lreal => "uint64_t",
+        RealKind::Real => "uint32_t",
+    }
+}
+
+/// The test driver's source (`driver.c`).
+pub fn driver(plan: &Plan) -> Result<String, askama::Error> {
+    let mut all = Vec::new();
+    dump_items(plan, BlockId::Monitor, "", "m->", &mut all);
+    let outputs = all
+        .iter()
+        .filter(|d| crate::scenario::is_monitor_output(&d.path))
+        .cloned()
+        .collect();
+    dump_items(plan, BlockId::Sampler, "Sampler.", "s->", &mut all);
+    dump_items(plan, BlockId::Buffer, "Buf.", "b->", &mut all);
+    Driver {
+        c: common(plan),
+        order: Ctx::new(plan).mac("ORDER"),
+        real_bits: real_bits(plan.params.real),
+        outputs,
+        state: all,
+    }
+    .render()
+}
+
+/// The benchmark's timing driver (`bench.c`): the monitor every `every` ticks, at most
+/// `max_ticks` samples.
+pub fn bench_driver(plan: &Plan, every: usize, max_ticks: usize) -> Result<String, askama::Error> {
+    Bench {
+        c: common(plan),
+        real_bits: real_bits(plan.params.real),
+        every,
+        threshold: Ctx::new(plan).mac("THRESHOLD_DEFAULT"),
+        count_max_ticks: max_ticks,
+    }
+    .render()
+}
+
+/// Emits `[("<Prefix>.h", ..), ("<Prefix>.c", ..)]`.
+pub fn emit_c(plan: &Plan) -> Result<Vec<(String, String)>, askama::Error> {
+    let name = &plan.params.name;
+    Ok(vec![
+        (format!("{name}.h"), header(plan).render()?),
+        (format!("{name}.c"), source(plan).render()?),
+    ])
+}
