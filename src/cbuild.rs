@@ -278,9 +278,12 @@ pub fn scenario_input(plan: &Plan, sc: &Scenario) -> String {
     s
 }
 
+/// A record being read: call, kind, values so far.
+type Pending = (usize, &'static str, Vec<(String, u64)>);
+
 fn parse_output(text: &str) -> Result<Vec<Record>, CError> {
     let mut records = Vec::new();
-    let mut current: Option<(usize, &'static str, Vec<(String, u64)>)> = None;
+    let mut current: Option<Pending> = None;
     let err = |line: usize, message: String| CError::Parse {
         line: line + 1,
         message,
