@@ -73,21 +73,71 @@ impl Section {
     }
 }
 
+/// An array dimension of a member, printed as its size macro.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dim {
+    /// n.
+    Order,
+    /// m.
+    Instruments,
+    /// D + 1.
+    TauLen,
+    /// D + m + 1.
+    Window,
+    /// 2.
+    Banks,
+    /// N.
+    BufferSize,
+}
+
+impl Dim {
+    /// The macro's suffix after `<PREFIX>_`.
+    pub fn macro_suffix(self) -> &'static str {
+        match self {
+            Dim::Order => "ORDER",
+            Dim::Instruments => "INSTRUMENTS",
+            Dim::TauLen => "TAU_LEN",
+            Dim::Window => "WINDOW",
+            Dim::Banks => "BANKS",
+            Dim::BufferSize => "BUFFER_SIZE",
+        }
+    }
+
+    /// The size in this plan.
+    pub fn size(self, plan: &Plan) -> usize {
+        match self {
+            Dim::Order => plan.n,
+            Dim::Instruments => plan.m,
+            Dim::TauLen => plan.tau_len,
+            Dim::Window => plan.window,
+            Dim::Banks => 2,
+            Dim::BufferSize => plan.params.buffer,
+        }
+    }
+}
+
 /// One struct member: its ST name, type, array sizes and meaning.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct Member {
+    /// Section.
+    pub section: Section,
     /// The ST name, also the C member name.
     pub name: &'static str,
     /// The type.
     pub kind: Kind,
-    /// Array dimensions: (size macro, value).
-    pub dims: Vec<(String, usize)>,
-    /// Section.
-    pub section: Section,
-    /// Whether the member is part of the compared state (inputs and the sample banks are not).
-    pub dumped: bool,
+    /// Array dimensions, outermost first.
+    pub dims: &'static [Dim],
     /// One-line description.
     pub doc: &'static str,
+}
+
+impl Member {
+    /// Whether the member is part of the compared state: not the inputs, and not the sample
+    /// banks (inputs copied verbatim, compared through their effect).
+    pub fn dumped(&self) -> bool {
+        !matches!(self.section, Section::Input | Section::InOut)
+            && !self.dims.contains(&Dim::BufferSize)
+    }
 }
 
 /// Names and constants the tables and templates share.
@@ -105,403 +155,105 @@ impl Ctx {
     fn mac(&self, what: &str) -> String {
         format!("{}_{what}", self.upper)
     }
-
-    fn dim(&self, what: &str, value: usize) -> (String, usize) {
-        (self.mac(what), value)
-    }
 }
 
-fn member(
-    name: &'static str,
-    kind: Kind,
-    dims: Vec<(String, usize)>,
-    section: Section,
-    doc: &'static str,
-) -> Member {
-    let dumped = !matches!(section, Section::Input | Section::InOut);
-    Member {
-        name,
-        kind,
-        dims,
-        section,
-        dumped,
-        doc,
-    }
-}
+/// A member table row: section, name, type, dimensions, description.
+type Row = (Section, &'static str, Kind, &'static [Dim], &'static str);
 
 /// The members of a block, in declaration order.
-pub fn members(plan: &Plan, block: BlockId) -> Vec<Member> {
+pub fn members(block: BlockId) -> Vec<Member> {
+    rows(block)
+        .iter()
+        .map(|&(section, name, kind, dims, doc)| Member {
+            section,
+            name,
+            kind,
+            dims,
+            doc,
+        })
+        .collect()
+}
+
+#[rustfmt::skip]
+fn rows(block: BlockId) -> &'static [Row] {
+    use Dim::*;
     use Kind::*;
     use Section::*;
-    let c = Ctx::new(plan);
-    let n = || vec![c.dim("ORDER", plan.n)];
-    let none = Vec::new;
     match block {
-        BlockId::Buffer => {
-            let bank = || vec![c.dim("BANKS", 2), c.dim("BUFFER_SIZE", plan.params.buffer)];
-            vec![
-                Member {
-                    dumped: false,
-                    ..member("Sample", Real, bank(), Field, "torque samples per bank")
-                },
-                Member {
-                    dumped: false,
-                    ..member(
-                        "Boundary",
-                        Bool,
-                        bank(),
-                        Field,
-                        "segment-boundary flags per sample",
-                    )
-                },
-                member(
-                    "Full",
-                    Bool,
-                    vec![c.dim("BANKS", 2)],
-                    Field,
-                    "TRUE: the bank is complete and belongs to the monitor",
-                ),
-                member(
-                    "Overruns",
-                    Udint,
-                    none(),
-                    Field,
-                    "times the sampler found the next bank still full (saturating)",
-                ),
-                member(
-                    "Dropped",
-                    Udint,
-                    none(),
-                    Field,
-                    "samples dropped while waiting for the monitor (saturating)",
-                ),
-            ]
-        }
-        BlockId::Diff => vec![
-            member("X", Real, none(), Input, "torque sample"),
-            member(
-                "Boundary",
-                Bool,
-                none(),
-                Input,
-                "TRUE on the first sample of a segment",
-            ),
-            member(
-                "Y",
-                Real,
-                none(),
-                Output,
-                "the D-th difference (0 while not valid)",
-            ),
-            member("Valid", Bool, none(), Output, "Y is a valid difference"),
-            member(
-                "Tau",
-                Real,
-                vec![c.dim("TAU_LEN", plan.tau_len)],
-                Var,
-                "tau(t) .. tau(t - D), newest first",
-            ),
-            member(
-                "Run",
-                Dint,
-                none(),
-                Var,
-                "samples since the segment start, saturating at D + 1",
-            ),
+        BlockId::Buffer => &[
+            (Field, "Sample", Real, &[Banks, BufferSize], "torque samples per bank"),
+            (Field, "Boundary", Bool, &[Banks, BufferSize], "segment-boundary flags"),
+            (Field, "Full", Bool, &[Banks], "TRUE: complete, belongs to the monitor"),
+            (Field, "Overruns", Udint, &[], "times the next bank was still full (saturating)"),
+            (Field, "Dropped", Udint, &[], "samples dropped waiting for the monitor (saturating)"),
         ],
-        BlockId::Oriv => vec![
-            member(
-                "Restart",
-                Bool,
-                none(),
-                Input,
-                "TRUE: reset the whole state first",
-            ),
-            member("Y", Real, none(), Input, "the difference y(t)"),
-            member(
-                "Valid",
-                Bool,
-                none(),
-                Input,
-                "y(t) is valid; FALSE empties the window",
-            ),
-            member("Theta", Real, n(), Output, "the estimate [a1 .. an]"),
-            member(
-                "Updates",
-                Udint,
-                none(),
-                Output,
-                "updates since the last restart",
-            ),
-            member(
-                "Fault",
-                Bool,
-                none(),
-                Output,
-                "det(S) was zero or not finite; no updates until restart",
-            ),
-            member(
-                "History",
-                Real,
-                vec![c.dim("WINDOW", plan.window)],
-                Var,
-                "y(t) .. y(t - D - m), newest first",
-            ),
-            member(
-                "Run",
-                Dint,
-                none(),
-                Var,
-                "consecutive valid differences, saturating at D + m + 1",
-            ),
-            member(
-                "P",
-                Real,
-                vec![c.dim("ORDER", plan.n), c.dim("ORDER", plan.n)],
-                Var,
-                "P, n x n",
-            ),
-            member(
-                "R",
-                Real,
-                vec![c.dim("INSTRUMENTS", plan.m), c.dim("ORDER", plan.n)],
-                Var,
-                "R = sum z phi^T, m x n",
-            ),
-            member(
-                "Rho",
-                Real,
-                vec![c.dim("INSTRUMENTS", plan.m)],
-                Var,
-                "rho = sum z y, m",
-            ),
+        BlockId::Diff => &[
+            (Input, "X", Real, &[], "torque sample"),
+            (Input, "Boundary", Bool, &[], "TRUE on the first sample of a segment"),
+            (Output, "Y", Real, &[], "the D-th difference (0 while not valid)"),
+            (Output, "Valid", Bool, &[], "Y is a valid difference"),
+            (Var, "Tau", Real, &[TauLen], "tau(t) .. tau(t - D), newest first"),
+            (Var, "Run", Dint, &[], "samples since the segment start, at most D + 1"),
         ],
-        BlockId::Sampler => vec![
-            member(
-                "Enable",
-                Bool,
-                none(),
-                Input,
-                "FALSE: writing restarts at the bank's start",
-            ),
-            member(
-                "Torque",
-                Real,
-                none(),
-                Input,
-                "the torque sample of this cycle",
-            ),
-            member(
-                "Boundary",
-                Bool,
-                none(),
-                Input,
-                "TRUE on the first sample of a cam segment (FALSE if unwired)",
-            ),
-            member(
-                "Buf",
-                BufferRef,
-                none(),
-                InOut,
-                "the double buffer shared with the monitor",
-            ),
-            member(
-                "Overrun",
-                Bool,
-                none(),
-                Output,
-                "samples are being dropped: the monitor still holds the next bank",
-            ),
-            member("Bank", Dint, none(), Var, "the bank being written (0 or 1)"),
-            member("Pos", Dint, none(), Var, "the next index in that bank"),
+        BlockId::Oriv => &[
+            (Input, "Restart", Bool, &[], "TRUE: reset the whole state first"),
+            (Input, "Y", Real, &[], "the difference y(t)"),
+            (Input, "Valid", Bool, &[], "y(t) is valid; FALSE empties the window"),
+            (Output, "Theta", Real, &[Order], "the estimate [a1 .. an]"),
+            (Output, "Updates", Udint, &[], "updates since the last restart"),
+            (Output, "Fault", Bool, &[], "det(S) zero or not finite; no updates until Restart"),
+            (Var, "History", Real, &[Window], "y(t) .. y(t - D - m), newest first"),
+            (Var, "Run", Dint, &[], "consecutive valid y, at most D + m + 1"),
+            (Var, "P", Real, &[Order, Order], "P, n x n"),
+            (Var, "R", Real, &[Instruments, Order], "R = sum z phi^T, m x n"),
+            (Var, "Rho", Real, &[Instruments], "rho = sum z y, m"),
         ],
-        BlockId::Monitor => vec![
-            member("Enable", Bool, none(), Input, "runs while TRUE"),
-            member(
-                "Threshold",
-                Real,
-                none(),
-                Input,
-                "NRMSE threshold, finite and > 0",
-            ),
-            member(
-                "Acknowledge",
-                Bool,
-                none(),
-                Input,
-                "rising edge: clears the latched fault",
-            ),
-            member(
-                "Relearn",
-                Bool,
-                none(),
-                Input,
-                "rising edge: forgets the reference, learns a new one",
-            ),
-            member(
-                "LoadReference",
-                Bool,
-                none(),
-                Input,
-                "rising edge: takes ExtReference as the reference",
-            ),
-            member(
-                "ExtReference",
-                Real,
-                n(),
-                Input,
-                "an externally stored reference",
-            ),
-            member(
-                "Buf",
-                BufferRef,
-                none(),
-                InOut,
-                "the double buffer shared with the sampler",
-            ),
-            member(
-                "Valid",
-                Bool,
-                none(),
-                Output,
-                "outputs usable: enabled, no error, a model exists",
-            ),
-            member("Busy", Bool, none(), Output, "enabled and working"),
-            member(
-                "Error",
-                Bool,
-                none(),
-                Output,
-                "an error is present, see ErrorID",
-            ),
-            member(
-                "ErrorID",
-                Dint,
-                none(),
-                Output,
-                "the error code, 0 when none",
-            ),
-            member(
-                "State",
-                Dint,
-                none(),
-                Output,
-                "0 disabled, 1 learning, 2 monitoring",
-            ),
-            member(
-                "ModelCount",
-                Udint,
-                none(),
-                Output,
-                "models identified (saturating)",
-            ),
-            member("Model", Real, n(), Output, "the last model theta"),
-            member("Reference", Real, n(), Output, "the reference model"),
-            member(
-                "ReferenceValid",
-                Bool,
-                none(),
-                Output,
-                "the reference is complete",
-            ),
-            member(
-                "Indices",
-                Real,
-                n(),
-                Output,
-                "|theta_i - ref_i| / |ref_i| of the last model",
-            ),
-            member("Nrmse", Real, none(), Output, "NRMSE of the last model"),
-            member("Fault", Bool, none(), Output, "the latched fault"),
-            member(
-                "Overruns",
-                Udint,
-                none(),
-                Output,
-                "overrun events of the sampler",
-            ),
-            member(
-                "Dropped",
-                Udint,
-                none(),
-                Output,
-                "samples the sampler dropped",
-            ),
-            member(
-                "Updates",
-                Udint,
-                none(),
-                Output,
-                "ORIV updates in the last model",
-            ),
-            member("RefModel", Real, n(), Retain, "the reference"),
-            member(
-                "RefSum",
-                Real,
-                n(),
-                Retain,
-                "sum of the learning models so far",
-            ),
-            member("RefCount", Dint, none(), Retain, "learning models so far"),
-            member(
-                "RefValid",
-                Bool,
-                none(),
-                Retain,
-                "the reference is complete",
-            ),
-            member("Latched", Bool, none(), Retain, "the latched fault"),
-            member(
-                "Diff",
-                Block(BlockId::Diff),
-                none(),
-                Var,
-                "the differencer instance",
-            ),
-            member(
-                "Oriv",
-                Block(BlockId::Oriv),
-                none(),
-                Var,
-                "the ORIV instance",
-            ),
-            member(
-                "Bank",
-                Dint,
-                none(),
-                Var,
-                "the bank being processed (0 or 1)",
-            ),
-            member("Pos", Dint, none(), Var, "the next sample of that bank"),
-            member(
-                "Above",
-                Dint,
-                none(),
-                Var,
-                "consecutive models above the threshold, saturating at C",
-            ),
-            member("ErrorCode", Dint, none(), Var, "the current error code"),
-            member(
-                "AckPrev",
-                Bool,
-                none(),
-                Var,
-                "Acknowledge of the previous call",
-            ),
-            member(
-                "RelearnPrev",
-                Bool,
-                none(),
-                Var,
-                "Relearn of the previous call",
-            ),
-            member(
-                "LoadPrev",
-                Bool,
-                none(),
-                Var,
-                "LoadReference of the previous call",
-            ),
+        BlockId::Sampler => &[
+            (Input, "Enable", Bool, &[], "FALSE: writing restarts at the bank's start"),
+            (Input, "Torque", Real, &[], "the torque sample of this cycle"),
+            (Input, "Boundary", Bool, &[], "TRUE on a segment's first sample (FALSE if unwired)"),
+            (InOut, "Buf", BufferRef, &[], "the double buffer shared with the monitor"),
+            (Output, "Overrun", Bool, &[], "dropping samples: the next bank is still full"),
+            (Var, "Bank", Dint, &[], "the bank being written (0 or 1)"),
+            (Var, "Pos", Dint, &[], "the next index in that bank"),
+        ],
+        BlockId::Monitor => &[
+            (Input, "Enable", Bool, &[], "runs while TRUE"),
+            (Input, "Threshold", Real, &[], "NRMSE threshold, finite and > 0"),
+            (Input, "Acknowledge", Bool, &[], "rising edge: clears the latched fault"),
+            (Input, "Relearn", Bool, &[], "rising edge: learns a new reference"),
+            (Input, "LoadReference", Bool, &[], "rising edge: takes ExtReference"),
+            (Input, "ExtReference", Real, &[Order], "an externally stored reference"),
+            (InOut, "Buf", BufferRef, &[], "the double buffer shared with the sampler"),
+            (Output, "Valid", Bool, &[], "enabled, no error, a model exists"),
+            (Output, "Busy", Bool, &[], "enabled and working"),
+            (Output, "Error", Bool, &[], "an error is present, see ErrorID"),
+            (Output, "ErrorID", Dint, &[], "the error code, 0 when none"),
+            (Output, "State", Dint, &[], "0 disabled, 1 learning, 2 monitoring"),
+            (Output, "ModelCount", Udint, &[], "models identified (saturating)"),
+            (Output, "Model", Real, &[Order], "the last model theta"),
+            (Output, "Reference", Real, &[Order], "the reference model"),
+            (Output, "ReferenceValid", Bool, &[], "the reference is complete"),
+            (Output, "Indices", Real, &[Order], "|theta_i - ref_i| / |ref_i|"),
+            (Output, "Nrmse", Real, &[], "NRMSE of the last model"),
+            (Output, "Fault", Bool, &[], "the latched fault"),
+            (Output, "Overruns", Udint, &[], "overrun events of the sampler"),
+            (Output, "Dropped", Udint, &[], "samples the sampler dropped"),
+            (Output, "Updates", Udint, &[], "ORIV updates in the last model"),
+            (Retain, "RefModel", Real, &[Order], "the reference"),
+            (Retain, "RefSum", Real, &[Order], "sum of the learning models so far"),
+            (Retain, "RefCount", Dint, &[], "learning models so far"),
+            (Retain, "RefValid", Bool, &[], "the reference is complete"),
+            (Retain, "Latched", Bool, &[], "the latched fault"),
+            (Var, "Diff", Block(BlockId::Diff), &[], "the differencer"),
+            (Var, "Oriv", Block(BlockId::Oriv), &[], "the ORIV estimator"),
+            (Var, "Bank", Dint, &[], "the bank being processed (0 or 1)"),
+            (Var, "Pos", Dint, &[], "the next sample of that bank"),
+            (Var, "Above", Dint, &[], "consecutive models above Threshold, at most C"),
+            (Var, "ErrorCode", Dint, &[], "the current error code"),
+            (Var, "AckPrev", Bool, &[], "Acknowledge of the previous call"),
+            (Var, "RelearnPrev", Bool, &[], "Relearn of the previous call"),
+            (Var, "LoadPrev", Bool, &[], "LoadReference of the previous call"),
         ],
     }
 }
@@ -551,7 +303,7 @@ pub struct DumpItem {
 
 /// Expands the dumped members of `block` under ST prefix `path` and C prefix `expr`.
 pub fn dump_items(plan: &Plan, block: BlockId, path: &str, expr: &str, out: &mut Vec<DumpItem>) {
-    for m in members(plan, block).into_iter().filter(|m| m.dumped) {
+    for m in members(block).into_iter().filter(Member::dumped) {
         let put = match m.kind {
             Kind::Real => "put_real",
             Kind::Dint => "put_dint",
@@ -565,11 +317,12 @@ pub fn dump_items(plan: &Plan, block: BlockId, path: &str, expr: &str, out: &mut
             Kind::BufferRef => continue,
         };
         let mut index: Vec<Vec<usize>> = vec![vec![]];
-        for (_, size) in &m.dims {
+        for dim in m.dims {
+            let size = dim.size(plan);
             index = index
                 .into_iter()
                 .flat_map(|prefix| {
-                    (0..*size).map(move |i| {
+                    (0..size).map(move |i| {
                         let mut v = prefix.clone();
                         v.push(i);
                         v
@@ -838,9 +591,14 @@ fn c_type(plan: &Plan, kind: Kind) -> String {
 }
 
 fn block_view(plan: &Plan, block: BlockId, doc: String) -> BlockView {
+    let c = Ctx::new(plan);
     let mut sections: Vec<SectionView> = Vec::new();
-    for m in members(plan, block) {
-        let dims: String = m.dims.iter().map(|(mac, _)| format!("[{mac}]")).collect();
+    for m in members(block) {
+        let dims: String = m
+            .dims
+            .iter()
+            .map(|d| format!("[{}]", c.mac(d.macro_suffix())))
+            .collect();
         let view = MemberView {
             decl: format!("{} {}{dims};", c_type(plan, m.kind), m.name),
             doc: m.doc,
