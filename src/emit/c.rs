@@ -695,56 +695,29 @@ fn header(plan: &Plan) -> Header {
     ] {
         defines.push(def(name, value.to_string(), doc));
     }
-    let params = vec![
-        ParamLine {
-            name: "order n",
-            value: p.order.to_string(),
-        },
-        ParamLine {
-            name: "extra instruments q",
-            value: p.q.to_string(),
-        },
-        ParamLine {
-            name: "difference order D",
-            value: format!(
+    let params = [
+        ("order n", p.order.to_string()),
+        ("extra instruments q", p.q.to_string()),
+        (
+            "difference order D",
+            format!(
                 "{} (cam polynomial degree {})",
                 p.diff_order,
                 p.diff_order + 1
             ),
-        },
-        ParamLine {
-            name: "buffer N",
-            value: p.buffer.to_string(),
-        },
-        ParamLine {
-            name: "reference models R",
-            value: p.ref_models.to_string(),
-        },
-        ParamLine {
-            name: "threshold Th",
-            value: format!("{:?}", p.threshold),
-        },
-        ParamLine {
-            name: "psi",
-            value: format!("{:?}", p.psi),
-        },
-        ParamLine {
-            name: "real",
-            value: format!("{} ({})", kind.st_name(), real_type(kind)),
-        },
-        ParamLine {
-            name: "slice S",
-            value: p.slice.to_string(),
-        },
-        ParamLine {
-            name: "confirm C",
-            value: p.confirm.to_string(),
-        },
-        ParamLine {
-            name: "name",
-            value: p.name.clone(),
-        },
-    ];
+        ),
+        ("buffer N", p.buffer.to_string()),
+        ("reference models R", p.ref_models.to_string()),
+        ("threshold Th", format!("{:?}", p.threshold)),
+        ("psi", format!("{:?}", p.psi)),
+        ("real", format!("{} ({})", kind.st_name(), real_type(kind))),
+        ("slice S", p.slice.to_string()),
+        ("confirm C", p.confirm.to_string()),
+        ("name", p.name.clone()),
+    ]
+    .into_iter()
+    .map(|(name, value)| ParamLine { name, value })
+    .collect();
     let errors = ERROR_CODES
         .iter()
         .map(|e| ErrorRow {
