@@ -872,6 +872,8 @@ pub fn emit_c(plan: &Plan) -> Result<Vec<(String, String)>, askama::Error> {
 
 #[cfg(test)]
 mod tests {
+    // The counting float type increments counters inside its operator impls.
+    #![allow(clippy::suspicious_arithmetic_impl)]
     use super::*;
     use crate::native::{Differencer, Oriv, Real};
     use crate::params::GenArgs;
