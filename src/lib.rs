@@ -6,6 +6,7 @@
 //! emitters, simulator -> verify.
 
 pub mod blocks;
+pub mod cbuild;
 pub mod cli;
 pub mod cost;
 pub mod emit;

@@ -213,6 +213,7 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
         .build("fault");
 
     // Exceptional paths, in order, on a healthy signal.
+    // Segments 0 ..= r + 8 are used one by one below, then the rest after Relearn.
     let ev = signal_config(plan, (r + 12) * n, seed + 2, None).generate()?;
     let (t, f) = (&ev.torque, &ev.boundary);
     let mut torque = t.clone();
