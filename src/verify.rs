@@ -4,6 +4,7 @@
 
 use std::fmt::Write;
 
+use crate::cbuild::{CBuild, CFLAGS, compiler};
 use crate::emit::st::emit_st;
 use crate::plan::Plan;
 use crate::scenario::{Record, Scenario, count_values, first_mismatch, run_native_for, standard};
@@ -115,11 +116,27 @@ pub fn report(
     (out, failed == 0)
 }
 
-/// Runs the whole verification for the CLI.
+/// The compiled-C executor: the emitted C built once with the system compiler.
+pub fn c_executor(plan: &Plan) -> Result<Executor<'static>, String> {
+    let build = CBuild::new(plan, false).map_err(|e| e.to_string())?;
+    Ok(Box::new(move |sc| build.run(sc).map_err(|e| e.to_string())))
+}
+
+/// Runs the whole verification for the CLI: native against interpreted ST, and against compiled
+/// C when a C compiler is present (said plainly when it is not).
 pub fn run(plan: &Plan, buffers: usize, seed: u64) -> Result<(String, bool), String> {
     let scenarios = standard(plan, buffers, seed).map_err(|e| e.to_string())?;
-    let executors: Vec<(&'static str, Executor)> = vec![("ST", st_executor(plan)?)];
-    let notes = Vec::new();
+    let mut executors: Vec<(&'static str, Executor)> = vec![("ST", st_executor(plan)?)];
+    let mut notes = Vec::new();
+    match compiler() {
+        Some(cc) => {
+            executors.push(("C", c_executor(plan)?));
+            notes.push(format!("C compiled with {cc} {}", CFLAGS.join(" ")));
+        }
+        None => notes.push(
+            "no C compiler found ($CC or cc): the C target was NOT checked; install gcc to check it".into(),
+        ),
+    }
     let checks = compare(plan, &scenarios, &executors);
     Ok(report(plan, buffers, seed, &checks, &notes))
 }

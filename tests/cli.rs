@@ -234,3 +234,37 @@ fn bad_input_table() {
         "a file was left behind: {after:?}"
     );
 }
+
+#[test]
+fn verify_compares_native_st_and_c_and_ends_with_a_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = camgen(
+        &[
+            "verify",
+            "--buffer",
+            "500",
+            "--slice",
+            "100",
+            "--ref-models",
+            "2",
+            "--buffers",
+            "2",
+            "--order",
+            "3",
+            "--q",
+            "1",
+        ],
+        dir.path(),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("native vs ST") && text.contains("native vs C "),
+        "{text}"
+    );
+    assert_eq!(text.lines().last(), Some("6 passed, 0 failed"), "{text}");
+}
