@@ -10,7 +10,8 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use camgen::cbuild::{CFLAGS, compile};
-use camgen::emit::c::{bench_driver, ops_per_difference, ops_per_sample, ops_per_update};
+use camgen::cost::{diff_per_sample, oriv_per_update};
+use camgen::emit::c::bench_driver;
 use camgen::native::{Buffer, Monitor, MonitorInputs, Real, Sampler};
 use camgen::params::{GenArgs, RealKind};
 use camgen::plan::Plan;
@@ -140,11 +141,8 @@ fn main() {
             t_c / t_native
         );
 
-        let (d, u, s) = (
-            ops_per_difference(&plan),
-            ops_per_update(&plan),
-            ops_per_sample(&plan),
-        );
+        let (d, u) = (diff_per_sample(&plan), oriv_per_update(&plan));
+        let per_sample_ops = d.total() + u.total();
         println!(
             "  arithmetic per sample (canonical order): differencer {} (+{} *{}), ORIV update {} (+{} *{} /{}), total {}",
             d.total(),
@@ -154,7 +152,7 @@ fn main() {
             u.add,
             u.mul,
             u.div,
-            s.total()
+            per_sample_ops
         );
         let valgrind = Command::new("valgrind")
             .arg("--version")
@@ -190,7 +188,7 @@ fn main() {
         let per_sample = collected as f64 / samples as f64;
         println!(
             "  callgrind: {per_sample:.1} instructions per sample in {p}_Sampler + {p}_Monitor, {:.2} per arithmetic operation",
-            per_sample / s.total() as f64
+            per_sample / per_sample_ops as f64
         );
     }
 }

@@ -149,8 +149,133 @@ pub fn cost(plan: &Plan) -> Cost {
 
 #[cfg(test)]
 mod tests {
+    // The counting float type increments counters inside its operator impls.
+    #![allow(clippy::suspicious_arithmetic_impl)]
     use super::*;
+    use crate::native::{Differencer, Oriv, Real};
+    use crate::params::GenArgs;
     use crate::params::Params;
+    use std::cell::Cell;
+    use std::fmt;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    thread_local! {
+        static COUNT: Cell<Ops> = Cell::new(Ops::default());
+    }
+
+    fn tally(f: impl FnOnce(&mut Ops)) {
+        COUNT.with(|c| {
+            let mut v = c.get();
+            f(&mut v);
+            c.set(v);
+        });
+    }
+
+    /// An f64 that counts its arithmetic, to check the operation counts against the native code.
+    #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+    struct Counted(f64);
+
+    impl fmt::Display for Counted {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            self.0.fmt(f)
+        }
+    }
+    impl Add for Counted {
+        type Output = Self;
+        fn add(self, o: Self) -> Self {
+            tally(|c| c.add += 1);
+            Counted(self.0 + o.0)
+        }
+    }
+    impl Sub for Counted {
+        type Output = Self;
+        fn sub(self, o: Self) -> Self {
+            tally(|c| c.add += 1);
+            Counted(self.0 - o.0)
+        }
+    }
+    impl Mul for Counted {
+        type Output = Self;
+        fn mul(self, o: Self) -> Self {
+            tally(|c| c.mul += 1);
+            Counted(self.0 * o.0)
+        }
+    }
+    impl Div for Counted {
+        type Output = Self;
+        fn div(self, o: Self) -> Self {
+            tally(|c| c.div += 1);
+            Counted(self.0 / o.0)
+        }
+    }
+    impl Neg for Counted {
+        type Output = Self;
+        fn neg(self) -> Self {
+            Counted(-self.0)
+        }
+    }
+    impl Real for Counted {
+        const ZERO: Self = Counted(0.0);
+        const ONE: Self = Counted(1.0);
+        const MAX: Self = Counted(f64::MAX);
+        const ST_NAME: &'static str = "LREAL";
+        fn from_f64(x: f64) -> Self {
+            Counted(x)
+        }
+        fn to_f64(self) -> f64 {
+            self.0
+        }
+        fn sqrt(self) -> Self {
+            tally(|c| c.sqrt += 1);
+            Counted(self.0.sqrt())
+        }
+        fn abs(self) -> Self {
+            Counted(self.0.abs())
+        }
+        fn bits(self) -> u64 {
+            self.0.to_bits()
+        }
+    }
+
+    fn counted(f: impl FnOnce()) -> Ops {
+        COUNT.with(|c| c.set(Ops::default()));
+        f();
+        COUNT.with(|c| c.get())
+    }
+
+    #[test]
+    fn operation_counts_match_the_native_code() {
+        for (n, q, d) in [(2, 6, 4), (1, 0, 2), (3, 4, 6), (4, 8, 4), (8, 16, 7)] {
+            let plan = Plan::new(
+                &GenArgs {
+                    order: Some(n),
+                    q: Some(q),
+                    diff_order: Some(d),
+                    ..Default::default()
+                }
+                .resolve()
+                .unwrap(),
+            );
+            let mut diff = Differencer::<Counted>::new(&plan);
+            for k in 0..plan.tau_len {
+                diff.step(Counted(k as f64), k == 0);
+            }
+            assert!(diff.valid);
+            assert_eq!(
+                counted(|| diff.step(Counted(0.5), false)),
+                diff_per_sample(&plan)
+            );
+            let mut oriv = Oriv::<Counted>::new(&plan);
+            let y = |k: usize| Counted(((k * 7919) % 13) as f64 - 6.0);
+            for k in 0..plan.window + 3 {
+                oriv.step(k == 0, y(k), true);
+            }
+            assert_eq!(oriv.updates, 4);
+            let ops = counted(|| oriv.step(false, y(99), true));
+            assert_eq!(oriv.updates, 5);
+            assert_eq!(ops, oriv_per_update(&plan), "n={n} q={q} D={d}");
+        }
+    }
 
     #[test]
     fn default_counts() {

@@ -8,8 +8,8 @@ use crate::plan::Plan;
 /// Mirrors the generated `<Prefix>_Diff` block.
 #[derive(Clone, Debug)]
 pub struct Differencer<F: Real> {
-    /// Signed binomial coefficients, as F.
-    coeff: Vec<F>,
+    /// Per term i >= 1: the coefficient's magnitude as F (None when it is 1), and its sign.
+    terms: Vec<(Option<F>, bool)>,
     /// tau(t) .. tau(t - D); `Tau[0]` is the newest.
     pub tau: Vec<F>,
     /// Samples since the last segment start, saturating at D + 1.
@@ -24,10 +24,12 @@ impl<F: Real> Differencer<F> {
     /// A zero-initialised differencer, as a PLC instance starts.
     pub fn new(plan: &Plan) -> Self {
         Differencer {
-            coeff: plan
-                .binomial
+            terms: plan.binomial[1..]
                 .iter()
-                .map(|&c| F::from_f64(c as f64))
+                .map(|&c| {
+                    let mag = (c.abs() != 1).then(|| F::from_f64(c.abs() as f64));
+                    (mag, c < 0)
+                })
                 .collect(),
             tau: vec![F::ZERO; plan.tau_len],
             run: 0,
@@ -50,10 +52,14 @@ impl<F: Real> Differencer<F> {
         }
         self.valid = self.run == self.tau.len() as i32;
         self.y = if self.valid {
-            // tau[0] * 1 is exact, so the sum starts from tau[0] and adds the others in order.
+            // As the ST and C print it: Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] ... + Tau[D].
             let mut y = self.tau[0];
-            for i in 1..=d {
-                y = y + self.coeff[i] * self.tau[i];
+            for (i, &(mag, negative)) in self.terms.iter().enumerate() {
+                let t = match mag {
+                    Some(c) => c * self.tau[i + 1],
+                    None => self.tau[i + 1],
+                };
+                y = if negative { y - t } else { y + t };
             }
             y
         } else {

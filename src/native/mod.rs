@@ -19,9 +19,9 @@
 //! 1. shift `Tau[i] := Tau[i-1]` for i = D down to 1, then `Tau[0] := x`;
 //! 2. `Run := 1` if boundary, else `Run := Run + 1` while `Run < D + 1`;
 //! 3. `Valid := Run = D + 1`;
-//! 4. if valid, `Y := Tau[0] + c1*Tau[1] + ... + cD*Tau[D]`, left to right, with
-//!    `ci = (-1)^i C(D, i)` (the ST and C print `a - 4.0*t` for `a + (-4.0)*t`, and `+ t` for
-//!    `+ 1.0*t`: the same IEEE results); else `Y := 0.0`.
+//! 4. if valid, `Y := Tau[0] - C(D,1)*Tau[1] + C(D,2)*Tau[2] - ... (+/-) Tau[D]`, left to right:
+//!    each term i >= 1 is `C(D,i)*Tau[i]` (just `Tau[i]` when C(D,i) = 1), added when i is even
+//!    and subtracted when odd; else `Y := 0.0`.
 //!
 //! **ORIV** (per call with `Restart`, y, `Valid`):
 //! 1. if Restart: `History := 0`, `Run := 0`, `P := psi*I`, `R := 0`, `Rho := 0`, `Theta := 0`,
