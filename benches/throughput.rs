@@ -107,15 +107,15 @@ fn main() {
         let samples = t.torque.len();
         let native = match real {
             RealKind::Lreal => best(7, || {
-                std::hint::black_box((native_loop::<f64>(&plan, &t.torque, &t.boundary)))
+                std::hint::black_box(native_loop::<f64>(&plan, &t.torque, &t.boundary));
             }),
             RealKind::Real => best(7, || {
-                std::hint::black_box((native_loop::<f32>(&plan, &t.torque, &t.boundary)))
+                std::hint::black_box(native_loop::<f32>(&plan, &t.torque, &t.boundary));
             }),
         };
         let text = emit_st(&plan).unwrap();
         let st = best(3, || {
-            std::hint::black_box((st_loop(&plan, &text, &t.torque, &t.boundary)))
+            std::hint::black_box(st_loop(&plan, &text, &t.torque, &t.boundary));
         });
         let (n, s) = (ns_per_sample(native, samples), ns_per_sample(st, samples));
         println!(
@@ -138,12 +138,16 @@ fn main() {
         let sc = scenario(&plan, 12);
         let samples = sc.ticks.len();
         let native = match real {
-            RealKind::Lreal => best(5, || std::hint::black_box((run_native::<f64>(&plan, &sc)))),
-            RealKind::Real => best(5, || std::hint::black_box((run_native::<f32>(&plan, &sc)))),
+            RealKind::Lreal => best(5, || {
+                drop(std::hint::black_box(run_native::<f64>(&plan, &sc)))
+            }),
+            RealKind::Real => best(5, || {
+                drop(std::hint::black_box(run_native::<f32>(&plan, &sc)))
+            }),
         };
         let text = emit_st(&plan).unwrap();
         let st = best(3, || {
-            std::hint::black_box((run_st(&plan, &text, &sc).unwrap()))
+            std::hint::black_box(run_st(&plan, &text, &sc).unwrap());
         });
         let (n, s) = (ns_per_sample(native, samples), ns_per_sample(st, samples));
         lines.push(format!(

@@ -169,7 +169,7 @@ impl<'a> Builder<'a> {
                 enable: true,
                 torque: x,
                 boundary: b,
-                monitor: (every > 0 && k % every == 0).then(|| call.clone()),
+                monitor: (every > 0 && k.is_multiple_of(every)).then(|| call.clone()),
             });
         }
         self

@@ -45,7 +45,7 @@ impl Rig {
         }
         assert!(m.nrmse.is_finite());
         // PLCopen exclusivity: Valid and Error never both TRUE; Busy and Error neither.
-        assert!(!(m.valid && m.error) && !(m.busy && m.error));
+        assert!(!m.error || (!m.valid && !m.busy));
         if m.error_id != ERR_NONE && !self.errors.contains(&m.error_id) {
             self.errors.push(m.error_id);
         }
@@ -59,7 +59,7 @@ impl Rig {
         for (&x, &b) in torque.iter().zip(boundary) {
             self.sampler.step(&mut self.buf, true, x, b);
             self.ticks += 1;
-            if !starve && self.ticks % MONITOR_EVERY == 0 {
+            if !starve && self.ticks.is_multiple_of(MONITOR_EVERY) {
                 self.call();
             }
         }
