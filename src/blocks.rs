@@ -17,7 +17,7 @@ pub enum Ty {
     /// REAL or LREAL, per `--real`.
     Real,
     /// ARRAY[0..d0-1, 0..d1-1, ...] OF element.
-    Array(Vec<usize>, Box<Ty>),
+    Array(Vec<Dim>, Box<Ty>),
     /// A generated STRUCT or FB, by its name.
     Named(String, usize),
 }
@@ -29,7 +29,7 @@ impl Ty {
             Ty::Bool => 1,
             Ty::Dint | Ty::Udint => 4,
             Ty::Real => real.bytes(),
-            Ty::Array(dims, el) => dims.iter().product::<usize>() * el.bytes(real),
+            Ty::Array(dims, el) => dims.iter().map(|d| d.size).product::<usize>() * el.bytes(real),
             Ty::Named(_, bytes) => *bytes,
         }
     }
@@ -42,12 +42,23 @@ impl Ty {
             Ty::Udint => "UDINT".into(),
             Ty::Real => real.st_name().into(),
             Ty::Array(dims, el) => {
-                let ranges: Vec<String> = dims.iter().map(|d| format!("0..{}", d - 1)).collect();
+                let ranges: Vec<String> =
+                    dims.iter().map(|d| format!("0..{}", d.size - 1)).collect();
                 format!("ARRAY[{}] OF {}", ranges.join(", "), el.st(real))
             }
             Ty::Named(name, _) => name.clone(),
         }
     }
+}
+
+/// An array dimension: its size, and the name of the constant that holds it in targets that
+/// may use named sizes (C macros); ST prints the literal bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dim {
+    /// Elements.
+    pub size: usize,
+    /// `ORDER`, `INSTRUMENTS`, `TAU_LEN`, `WINDOW`, `BANKS` or `BUFFER_SIZE`.
+    pub name: &'static str,
 }
 
 /// Which declaration section a variable is in.
@@ -181,11 +192,11 @@ fn konst(name: &str, ty: Ty, init: Init, doc: &str) -> Var {
     }
 }
 
-fn arr(len: usize, el: Ty) -> Ty {
+fn arr(len: Dim, el: Ty) -> Ty {
     Ty::Array(vec![len], Box::new(el))
 }
 
-fn mat(rows: usize, cols: usize, el: Ty) -> Ty {
+fn mat(rows: Dim, cols: Dim, el: Ty) -> Ty {
     Ty::Array(vec![rows, cols], Box::new(el))
 }
 
@@ -208,6 +219,10 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
     let (n, m, nb) = (plan.n, plan.m, p.buffer);
     let names = &plan.names;
     let real = p.real;
+    let dim = |size: usize, name: &'static str| Dim { size, name };
+    let (order_d, instr_d) = (dim(n, "ORDER"), dim(m, "INSTRUMENTS"));
+    let (tau_d, window_d) = (dim(plan.tau_len, "TAU_LEN"), dim(plan.window, "WINDOW"));
+    let (banks_d, size_d) = (dim(2, "BANKS"), dim(nb, "BUFFER_SIZE"));
     let max = || {
         konst(
             "MAX_VALUE",
@@ -244,17 +259,17 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
             vec![
                 var(
                     "Sample",
-                    mat(2, nb, Ty::Real),
+                    mat(banks_d, size_d, Ty::Real),
                     "torque samples of each bank",
                 ),
                 var(
                     "Boundary",
-                    mat(2, nb, Ty::Bool),
+                    mat(banks_d, size_d, Ty::Bool),
                     "TRUE on the first sample of a cam segment",
                 ),
                 var(
                     "Full",
-                    arr(2, Ty::Bool),
+                    arr(banks_d, Ty::Bool),
                     "TRUE: the bank is complete and belongs to the monitor",
                 ),
                 var(
@@ -310,11 +325,7 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
             group(
                 Section::Local,
                 vec![
-                    var(
-                        "Tau",
-                        arr(plan.tau_len, Ty::Real),
-                        "torque history, Tau[0] newest",
-                    ),
+                    var("Tau", arr(tau_d, Ty::Real), "torque history, Tau[0] newest"),
                     var(
                         "Run",
                         Ty::Dint,
@@ -349,7 +360,7 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
             group(
                 Section::Output,
                 vec![
-                    var("Theta", arr(n, Ty::Real), "estimate [a1 .. an]"),
+                    var("Theta", arr(order_d, Ty::Real), "estimate [a1 .. an]"),
                     var("Updates", Ty::Udint, "updates since the restart"),
                     var(
                         "Fault",
@@ -394,7 +405,7 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
                 vec![
                     var(
                         "History",
-                        arr(plan.window, Ty::Real),
+                        arr(window_d, Ty::Real),
                         "y(t) .. y(t - D - m), History[0] newest",
                     ),
                     var(
@@ -402,9 +413,9 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
                         Ty::Dint,
                         "consecutive valid differences, up to WINDOW",
                     ),
-                    var("Cov", mat(n, n, Ty::Real), "covariance P"),
-                    var("Rzphi", mat(m, n, Ty::Real), "R = sum z phi^T"),
-                    var("Rzy", arr(m, Ty::Real), "rho = sum z y"),
+                    var("Cov", mat(order_d, order_d, Ty::Real), "covariance P"),
+                    var("Rzphi", mat(instr_d, order_d, Ty::Real), "R = sum z phi^T"),
+                    var("Rzy", arr(instr_d, Ty::Real), "rho = sum z y"),
                 ],
             ),
             group(
@@ -412,21 +423,21 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
                 vec![
                     var(
                         "Phi",
-                        arr(n, Ty::Real),
+                        arr(order_d, Ty::Real),
                         "regressor phi = -[y(t-1) .. y(t-n)]",
                     ),
                     var(
                         "Z",
-                        arr(m, Ty::Real),
+                        arr(instr_d, Ty::Real),
                         "instruments z = -[y(t-D-1) .. y(t-D-m)]",
                     ),
-                    var("Eta", arr(n, Ty::Real), "eta = R^T z"),
-                    var("Pe", arr(n, Ty::Real), "P eta"),
-                    var("Pp", arr(n, Ty::Real), "P phi"),
-                    var("Ep", arr(n, Ty::Real), "eta^T P"),
-                    var("Fp", arr(n, Ty::Real), "phi^T P"),
-                    var("K0", arr(n, Ty::Real), "gain K, first column"),
-                    var("K1", arr(n, Ty::Real), "gain K, second column"),
+                    var("Eta", arr(order_d, Ty::Real), "eta = R^T z"),
+                    var("Pe", arr(order_d, Ty::Real), "P eta"),
+                    var("Pp", arr(order_d, Ty::Real), "P phi"),
+                    var("Ep", arr(order_d, Ty::Real), "eta^T P"),
+                    var("Fp", arr(order_d, Ty::Real), "phi^T P"),
+                    var("K0", arr(order_d, Ty::Real), "gain K, first column"),
+                    var("K1", arr(order_d, Ty::Real), "gain K, second column"),
                     var("Zz", Ty::Real, "z^T z"),
                     var("Zr", Ty::Real, "z^T rho"),
                     var("S11", Ty::Real, "S = Lambda + Phi^T P Phi"),
@@ -580,7 +591,7 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
                 var("Acknowledge", Ty::Bool, "rising edge: clears the latched fault"),
                 var("Relearn", Ty::Bool, "rising edge: learns a new reference from the next REF_MODELS models"),
                 var("LoadReference", Ty::Bool, "rising edge: takes ExtReference as the reference"),
-                var("ExtReference", arr(n, Ty::Real), "a stored reference model [a1 .. an]"),
+                var("ExtReference", arr(order_d, Ty::Real), "a stored reference model [a1 .. an]"),
             ]),
             group(Section::Output, vec![
                 var("Valid", Ty::Bool, "outputs usable: enabled, no error, at least one model"),
@@ -589,10 +600,10 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
                 var("ErrorID", Ty::Dint, "error code, one of the ERR_ constants; 0 when none"),
                 var("State", Ty::Dint, "STATE_DISABLED, STATE_LEARNING or STATE_MONITORING"),
                 var("ModelCount", Ty::Udint, "models identified since start"),
-                var("Model", arr(n, Ty::Real), "the last model [a1 .. an]"),
-                var("ReferenceModel", arr(n, Ty::Real), "the reference model [a1 .. an]"),
+                var("Model", arr(order_d, Ty::Real), "the last model [a1 .. an]"),
+                var("ReferenceModel", arr(order_d, Ty::Real), "the reference model [a1 .. an]"),
                 var("ReferenceValid", Ty::Bool, "the reference is complete"),
-                var("Indices", arr(n, Ty::Real), "per coefficient |a_i - ref_i| / |ref_i| of the last model"),
+                var("Indices", arr(order_d, Ty::Real), "per coefficient |a_i - ref_i| / |ref_i| of the last model"),
                 var("Nrmse", Ty::Real, "||Model - Reference|| / ||Reference|| of the last model"),
                 var("Fault", Ty::Bool, "latched: CONFIRM consecutive models had Nrmse > Threshold"),
                 var("Overruns", Ty::Udint, "times the sampler had to drop samples"),
@@ -601,8 +612,8 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
             ]),
             group(Section::Constant, constants),
             group(Section::Retain, vec![
-                var("RefModel", arr(n, Ty::Real), "the reference, kept over a power cycle"),
-                var("RefSum", arr(n, Ty::Real), "sum of the learning models so far"),
+                var("RefModel", arr(order_d, Ty::Real), "the reference, kept over a power cycle"),
+                var("RefSum", arr(order_d, Ty::Real), "sum of the learning models so far"),
                 var("RefCount", Ty::Dint, "learning models so far"),
                 var("RefValid", Ty::Bool, "the reference is complete"),
                 var("Latched", Ty::Bool, "the latched fault"),

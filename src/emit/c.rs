@@ -2,145 +2,31 @@
 //! convention (every block is a struct and `void Name(struct Name* inst)`; inputs and outputs are
 //! members, VAR_IN_OUT is a pointer member).
 //!
-//! The member tables below are the single description of every block's interface and state: the
-//! header template prints the struct declarations from them, and [`dump_items`] expands them into
-//! the (ST path, C expression) pairs the test driver prints, so both follow one list.
+//! The members are the declarations of [`crate::blocks`], as for every target: the header template
+//! prints the struct declarations from them, and [`dump_items`] expands them into the (ST path, C
+//! expression) pairs the test driver prints.
 
 use askama::Template;
 
+use super::literal::c_real;
+use crate::blocks::{Block, Section, Ty, blocks};
 use crate::params::RealKind;
 use crate::plan::{ERR_NONE, ERROR_CODES, Plan, STATE_DISABLED, STATE_LEARNING, STATE_MONITORING};
 
-/// The C type of a member, which decides how the driver prints it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// REAL/LREAL: `float` or `double`, printed by bit pattern.
-    Real,
-    /// DINT: `int32_t`, printed sign-extended.
-    Dint,
-    /// UDINT: `uint32_t`.
-    Udint,
-    /// BOOL: C99 `bool`, printed 0/1.
-    Bool,
-    /// An instance of another block (the monitor's `Diff` and `Oriv`).
-    Block(BlockId),
-    /// A pointer to the shared buffer (VAR_IN_OUT); never printed.
-    BufferRef,
-}
-
-/// The generated blocks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BlockId {
-    /// `<P>_Buffer`.
-    Buffer,
-    /// `<P>_Diff`.
-    Diff,
-    /// `<P>_Oriv`.
-    Oriv,
-    /// `<P>_Sampler`.
-    Sampler,
-    /// `<P>_Monitor`.
-    Monitor,
-}
-
-/// The IEC variable section a member belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Section {
-    /// VAR_INPUT.
-    Input,
-    /// VAR_IN_OUT.
-    InOut,
-    /// VAR_OUTPUT.
-    Output,
-    /// VAR RETAIN.
-    Retain,
-    /// VAR (internal state).
-    Var,
-    /// A member of a plain STRUCT.
-    Field,
-}
-
-impl Section {
-    fn title(self) -> &'static str {
-        match self {
-            Section::Input => "VAR_INPUT",
-            Section::InOut => "VAR_IN_OUT",
-            Section::Output => "VAR_OUTPUT",
-            Section::Retain => "VAR RETAIN (keep in retentive memory)",
-            Section::Var => "VAR (internal state)",
-            Section::Field => "",
-        }
+/// The title of a declaration section in the struct comments; temporaries are locals of the
+/// C functions and constants are `#define`s, so neither is a member.
+fn title(section: Section) -> Option<&'static str> {
+    match section {
+        Section::Input => Some("VAR_INPUT"),
+        Section::InOut => Some("VAR_IN_OUT"),
+        Section::Output => Some("VAR_OUTPUT"),
+        Section::Retain => Some("VAR RETAIN (keep in retentive memory)"),
+        Section::Local => Some("VAR (internal state)"),
+        Section::Temp | Section::Constant => None,
     }
 }
 
-/// An array dimension of a member, printed as its size macro.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dim {
-    /// n.
-    Order,
-    /// m.
-    Instruments,
-    /// D + 1.
-    TauLen,
-    /// D + m + 1.
-    Window,
-    /// 2.
-    Banks,
-    /// N.
-    BufferSize,
-}
-
-impl Dim {
-    /// The macro's suffix after `<PREFIX>_`.
-    pub fn macro_suffix(self) -> &'static str {
-        match self {
-            Dim::Order => "ORDER",
-            Dim::Instruments => "INSTRUMENTS",
-            Dim::TauLen => "TAU_LEN",
-            Dim::Window => "WINDOW",
-            Dim::Banks => "BANKS",
-            Dim::BufferSize => "BUFFER_SIZE",
-        }
-    }
-
-    /// The size in this plan.
-    pub fn size(self, plan: &Plan) -> usize {
-        match self {
-            Dim::Order => plan.n,
-            Dim::Instruments => plan.m,
-            Dim::TauLen => plan.tau_len,
-            Dim::Window => plan.window,
-            Dim::Banks => 2,
-            Dim::BufferSize => plan.params.buffer,
-        }
-    }
-}
-
-/// One struct member: its ST name, type, array sizes and meaning.
-#[derive(Clone, Copy, Debug)]
-pub struct Member {
-    /// Section.
-    pub section: Section,
-    /// The ST name, also the C member name.
-    pub name: &'static str,
-    /// The type.
-    pub kind: Kind,
-    /// Array dimensions, outermost first.
-    pub dims: &'static [Dim],
-    /// One-line description.
-    pub doc: &'static str,
-}
-
-impl Member {
-    /// Whether the member is part of the compared state: not the inputs, and not the sample
-    /// banks (inputs copied verbatim, compared through their effect).
-    pub fn dumped(&self) -> bool {
-        !matches!(self.section, Section::Input | Section::InOut)
-            && !self.dims.contains(&Dim::BufferSize)
-    }
-}
-
-/// Names and constants the tables and templates share.
+/// Names and constants the views and templates share.
 struct Ctx {
     upper: String,
 }
@@ -157,117 +43,11 @@ impl Ctx {
     }
 }
 
-/// A member table row: section, name, type, dimensions, description.
-type Row = (Section, &'static str, Kind, &'static [Dim], &'static str);
-
-/// The members of a block, in declaration order.
-pub fn members(block: BlockId) -> Vec<Member> {
-    rows(block)
-        .iter()
-        .map(|&(section, name, kind, dims, doc)| Member {
-            section,
-            name,
-            kind,
-            dims,
-            doc,
-        })
-        .collect()
-}
-
-#[rustfmt::skip]
-fn rows(block: BlockId) -> &'static [Row] {
-    use Dim::*;
-    use Kind::*;
-    use Section::*;
-    match block {
-        BlockId::Buffer => &[
-            (Field, "Sample", Real, &[Banks, BufferSize], "torque samples per bank"),
-            (Field, "Boundary", Bool, &[Banks, BufferSize], "segment-boundary flags"),
-            (Field, "Full", Bool, &[Banks], "TRUE: complete, belongs to the monitor"),
-            (Field, "Overruns", Udint, &[], "times the next bank was still full (saturating)"),
-            (Field, "Dropped", Udint, &[], "samples dropped waiting for the monitor (saturating)"),
-        ],
-        BlockId::Diff => &[
-            (Input, "X", Real, &[], "torque sample"),
-            (Input, "Boundary", Bool, &[], "TRUE on the first sample of a segment"),
-            (Output, "Y", Real, &[], "the D-th difference (0 while not valid)"),
-            (Output, "Valid", Bool, &[], "Y is a valid difference"),
-            (Var, "Tau", Real, &[TauLen], "tau(t) .. tau(t - D), newest first"),
-            (Var, "Run", Dint, &[], "samples since the segment start, at most D + 1"),
-        ],
-        BlockId::Oriv => &[
-            (Input, "Restart", Bool, &[], "TRUE: reset the whole state first"),
-            (Input, "Y", Real, &[], "the difference y(t)"),
-            (Input, "Valid", Bool, &[], "y(t) is valid; FALSE empties the window"),
-            (Output, "Theta", Real, &[Order], "the estimate [a1 .. an]"),
-            (Output, "Updates", Udint, &[], "updates since the last restart"),
-            (Output, "Fault", Bool, &[], "det(S) zero or not finite; no updates until Restart"),
-            (Var, "History", Real, &[Window], "y(t) .. y(t - D - m), newest first"),
-            (Var, "Run", Dint, &[], "consecutive valid y, at most D + m + 1"),
-            (Var, "Cov", Real, &[Order, Order], "covariance P, n x n"),
-            (Var, "Rzphi", Real, &[Instruments, Order], "R = sum z phi^T, m x n"),
-            (Var, "Rzy", Real, &[Instruments], "rho = sum z y, m"),
-        ],
-        BlockId::Sampler => &[
-            (Input, "Enable", Bool, &[], "FALSE: writing restarts at the bank's start"),
-            (Input, "Torque", Real, &[], "the torque sample of this cycle"),
-            (Input, "Boundary", Bool, &[], "TRUE on a segment's first sample (FALSE if unwired)"),
-            (InOut, "Buf", BufferRef, &[], "the double buffer shared with the monitor"),
-            (Output, "Overrun", Bool, &[], "dropping samples: the next bank is still full"),
-            (Var, "Bank", Dint, &[], "the bank being written (0 or 1)"),
-            (Var, "Pos", Dint, &[], "the next index in that bank"),
-        ],
-        BlockId::Monitor => &[
-            (Input, "Enable", Bool, &[], "runs while TRUE"),
-            (Input, "Threshold", Real, &[], "NRMSE threshold, finite and > 0"),
-            (Input, "Acknowledge", Bool, &[], "rising edge: clears the latched fault"),
-            (Input, "Relearn", Bool, &[], "rising edge: learns a new reference"),
-            (Input, "LoadReference", Bool, &[], "rising edge: takes ExtReference"),
-            (Input, "ExtReference", Real, &[Order], "an externally stored reference"),
-            (InOut, "Buf", BufferRef, &[], "the double buffer shared with the sampler"),
-            (Output, "Valid", Bool, &[], "enabled, no error, a model exists"),
-            (Output, "Busy", Bool, &[], "enabled and working"),
-            (Output, "Error", Bool, &[], "an error is present, see ErrorID"),
-            (Output, "ErrorID", Dint, &[], "the error code, 0 when none"),
-            (Output, "State", Dint, &[], "0 disabled, 1 learning, 2 monitoring"),
-            (Output, "ModelCount", Udint, &[], "models identified (saturating)"),
-            (Output, "Model", Real, &[Order], "the last model theta"),
-            (Output, "ReferenceModel", Real, &[Order], "the reference model"),
-            (Output, "ReferenceValid", Bool, &[], "the reference is complete"),
-            (Output, "Indices", Real, &[Order], "|theta_i - ref_i| / |ref_i|"),
-            (Output, "Nrmse", Real, &[], "NRMSE of the last model"),
-            (Output, "Fault", Bool, &[], "the latched fault"),
-            (Output, "Overruns", Udint, &[], "overrun events of the sampler"),
-            (Output, "Dropped", Udint, &[], "samples the sampler dropped"),
-            (Output, "Updates", Udint, &[], "ORIV updates in the last model"),
-            (Retain, "RefModel", Real, &[Order], "the reference"),
-            (Retain, "RefSum", Real, &[Order], "sum of the learning models so far"),
-            (Retain, "RefCount", Dint, &[], "learning models so far"),
-            (Retain, "RefValid", Bool, &[], "the reference is complete"),
-            (Retain, "Latched", Bool, &[], "the latched fault"),
-            (Var, "Diff", Block(BlockId::Diff), &[], "the differencer"),
-            (Var, "Oriv", Block(BlockId::Oriv), &[], "the ORIV estimator"),
-            (Var, "Bank", Dint, &[], "the bank being processed (0 or 1)"),
-            (Var, "Pos", Dint, &[], "the next sample of that bank"),
-            (Var, "Above", Dint, &[], "consecutive models above Threshold, at most C"),
-            (Var, "ErrorCode", Dint, &[], "the current error code"),
-            (Var, "AckPrev", Bool, &[], "Acknowledge of the previous call"),
-            (Var, "RelearnPrev", Bool, &[], "Relearn of the previous call"),
-            (Var, "LoadPrev", Bool, &[], "LoadReference of the previous call"),
-        ],
-    }
-}
-
-/// The C name of a block.
-pub fn block_name(plan: &Plan, block: BlockId) -> &str {
-    let names = &plan.names;
-    match block {
-        BlockId::Buffer => &names.buffer,
-        BlockId::Diff => &names.diff,
-        BlockId::Oriv => &names.oriv,
-        BlockId::Sampler => &names.sampler,
-        BlockId::Monitor => &names.monitor,
-    }
+/// The block declared under `name`.
+fn block<'a>(all: &'a [Block], name: &str) -> &'a Block {
+    all.iter()
+        .find(|b| b.name == name)
+        .expect("a generated block")
 }
 
 /// The C float type of the plan.
@@ -278,16 +58,9 @@ pub fn real_type(kind: RealKind) -> &'static str {
     }
 }
 
-/// A real literal in shortest round-trip form, rounded to the plan's type first, with `f` for
-/// float. Rust's `{:?}` prints the shortest digits that read back to the same value and always
-/// keeps a decimal point or an exponent, so the literal is a floating constant in C.
+/// A real literal in shortest round-trip form, with `f` for float.
 pub fn real_literal(x: f64, kind: RealKind) -> String {
-    let text = match kind {
-        RealKind::Lreal => format!("{x:?}"),
-        RealKind::Real => format!("{:?}f", x as f32),
-    };
-    debug_assert!(text.contains('.') || text.contains('e'));
-    text
+    c_real(x, kind)
 }
 
 /// One printed value of the test driver: ST path, the driver's print function, C expression.
@@ -301,28 +74,48 @@ pub struct DumpItem {
     pub expr: String,
 }
 
-/// Expands the dumped members of `block` under ST prefix `path` and C prefix `expr`.
-pub fn dump_items(plan: &Plan, block: BlockId, path: &str, expr: &str, out: &mut Vec<DumpItem>) {
-    for m in members(block).into_iter().filter(Member::dumped) {
-        let put = match m.kind {
-            Kind::Real => "put_real",
-            Kind::Dint => "put_dint",
-            Kind::Udint => "put_udint",
-            Kind::Bool => "put_bool",
-            Kind::Block(inner) => {
-                let (p, e) = (format!("{path}{}.", m.name), format!("{expr}{}.", m.name));
-                dump_items(plan, inner, &p, &e, out);
+/// Expands the compared state of `block` under ST prefix `path` and C prefix `expr`: every
+/// variable but the inputs, temporaries and constants, and not the sample banks (inputs copied
+/// verbatim, compared through their effect), as native's `Dump` lists them.
+pub fn dump_items(
+    all: &[Block],
+    block_name: &str,
+    path: &str,
+    expr: &str,
+    out: &mut Vec<DumpItem>,
+) {
+    for (section, v) in block(all, block_name).vars() {
+        if matches!(
+            section,
+            Section::Input | Section::InOut | Section::Temp | Section::Constant
+        ) {
+            continue;
+        }
+        let (dims, el) = match &v.ty {
+            Ty::Array(dims, el) => (dims.clone(), el.as_ref().clone()),
+            other => (Vec::new(), other.clone()),
+        };
+        if dims.iter().any(|d| d.name == "BUFFER_SIZE") {
+            continue;
+        }
+        let put = match el {
+            Ty::Real => "put_real",
+            Ty::Dint => "put_dint",
+            Ty::Udint => "put_udint",
+            Ty::Bool => "put_bool",
+            Ty::Named(inner, _) => {
+                let (p, e) = (format!("{path}{}.", v.name), format!("{expr}{}.", v.name));
+                dump_items(all, &inner, &p, &e, out);
                 continue;
             }
-            Kind::BufferRef => continue,
+            Ty::Array(..) => unreachable!("arrays are not nested"),
         };
         let mut index: Vec<Vec<usize>> = vec![vec![]];
-        for dim in m.dims {
-            let size = dim.size(plan);
+        for d in &dims {
             index = index
                 .into_iter()
                 .flat_map(|prefix| {
-                    (0..size).map(move |i| {
+                    (0..d.size).map(move |i| {
                         let mut v = prefix.clone();
                         v.push(i);
                         v
@@ -339,9 +132,9 @@ pub fn dump_items(plan: &Plan, block: BlockId, path: &str, expr: &str, out: &mut
                 (format!("[{}]", st.join(",")), c)
             };
             out.push(DumpItem {
-                path: format!("{path}{}{st}", m.name),
+                path: format!("{path}{}{st}", v.name),
                 put,
-                expr: format!("{expr}{}{c}", m.name),
+                expr: format!("{expr}{}{c}", v.name),
             });
         }
     }
@@ -361,7 +154,7 @@ pub struct Define {
 /// A declared struct member.
 pub struct MemberView {
     decl: String,
-    doc: &'static str,
+    doc: String,
 }
 
 /// A group of members under one section comment.
@@ -517,44 +310,63 @@ fn common(plan: &Plan) -> Common {
     }
 }
 
-fn c_type(plan: &Plan, kind: Kind) -> String {
-    match kind {
-        Kind::Real => real_type(plan.params.real).to_string(),
-        Kind::Dint => "int32_t".into(),
-        Kind::Udint => "uint32_t".into(),
-        Kind::Bool => "bool".into(),
-        Kind::Block(b) => format!("struct {}", block_name(plan, b)),
-        Kind::BufferRef => format!("struct {}*", plan.names.buffer),
+fn c_type(plan: &Plan, ty: &Ty, section: Section) -> String {
+    match ty {
+        Ty::Real => real_type(plan.params.real).to_string(),
+        Ty::Dint => "int32_t".into(),
+        Ty::Udint => "uint32_t".into(),
+        Ty::Bool => "bool".into(),
+        // VAR_IN_OUT is passed by reference.
+        Ty::Named(name, _) if section == Section::InOut => format!("struct {name}*"),
+        Ty::Named(name, _) => format!("struct {name}"),
+        Ty::Array(_, el) => c_type(plan, el, section),
     }
 }
 
-fn block_view(plan: &Plan, block: BlockId, doc: String) -> BlockView {
+fn block_view(plan: &Plan, b: &Block) -> BlockView {
     let c = Ctx::new(plan);
     let mut sections: Vec<SectionView> = Vec::new();
-    for m in members(block) {
-        let dims: String = m
-            .dims
-            .iter()
-            .map(|d| format!("[{}]", c.mac(d.macro_suffix())))
-            .collect();
+    for (section, v) in b.vars() {
+        let Some(title) = title(section) else {
+            continue;
+        };
+        let title = if b.is_struct { "" } else { title };
+        let dims: String = match &v.ty {
+            Ty::Array(dims, _) => dims
+                .iter()
+                .map(|d| format!("[{}]", c.mac(d.name)))
+                .collect(),
+            _ => String::new(),
+        };
         let view = MemberView {
-            decl: format!("{} {}{dims};", c_type(plan, m.kind), m.name),
-            doc: m.doc,
+            decl: format!("{} {}{dims};", c_type(plan, &v.ty, section), v.name),
+            doc: v.doc.clone(),
         };
         match sections.last_mut() {
-            Some(s) if s.title == m.section.title() => s.members.push(view),
+            Some(s) if s.title == title => s.members.push(view),
             _ => sections.push(SectionView {
-                title: m.section.title(),
+                title,
                 members: vec![view],
             }),
         }
     }
     BlockView {
-        name: block_name(plan, block).to_string(),
-        doc,
+        name: b.name.clone(),
+        doc: capitalise(&b.doc),
         sections,
-        function: block != BlockId::Buffer,
+        function: !b.is_struct,
     }
+}
+
+/// "double buffer: ..." -> "Double buffer: ...".
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    let mut out: String = c
+        .next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default();
+    out.push('.');
+    out
 }
 
 fn header(plan: &Plan) -> Header {
@@ -664,44 +476,7 @@ fn header(plan: &Plan) -> Header {
             meaning: wrap(e.meaning, 80),
         })
         .collect();
-    let names = &plan.names;
-    let blocks = vec![
-        block_view(
-            plan,
-            BlockId::Buffer,
-            "The double buffer: the sampler fills one bank while the monitor reads the other."
-                .into(),
-        ),
-        block_view(
-            plan,
-            BlockId::Diff,
-            format!(
-                "The differencer: Y = the difference of order {} of X.",
-                plan.d
-            ),
-        ),
-        block_view(
-            plan,
-            BlockId::Oriv,
-            "The overdetermined recursive instrumental-variable estimator.".into(),
-        ),
-        block_view(
-            plan,
-            BlockId::Sampler,
-            format!(
-                "Fast task: copies one sample per call into {}.",
-                names.buffer
-            ),
-        ),
-        block_view(
-            plan,
-            BlockId::Monitor,
-            format!(
-                "Slow task: identifies one model per full bank, at most {} samples per call.",
-                p.slice
-            ),
-        ),
-    ];
+    let blocks = blocks(plan).iter().map(|b| block_view(plan, b)).collect();
     Header {
         c: common(plan),
         guard: format!("{}_H", c.upper),
@@ -767,15 +542,16 @@ fn real_bits(kind: RealKind) -> &'static str {
 
 /// The test driver's source (`driver.c`).
 pub fn driver(plan: &Plan) -> Result<String, askama::Error> {
+    let bl = blocks(plan);
     let mut all = Vec::new();
-    dump_items(plan, BlockId::Monitor, "", "m->", &mut all);
+    dump_items(&bl, &plan.names.monitor, "", "m->", &mut all);
     let outputs = all
         .iter()
         .filter(|d| crate::scenario::is_monitor_output(&d.path))
         .cloned()
         .collect();
-    dump_items(plan, BlockId::Sampler, "Sampler.", "s->", &mut all);
-    dump_items(plan, BlockId::Buffer, "Buf.", "b->", &mut all);
+    dump_items(&bl, &plan.names.sampler, "Sampler.", "s->", &mut all);
+    dump_items(&bl, &plan.names.buffer, "Buf.", "b->", &mut all);
     Driver {
         c: common(plan),
         order: Ctx::new(plan).mac("ORDER"),
