@@ -466,7 +466,7 @@ pub fn blocks(plan: &Plan) -> Vec<Block> {
         var(
             "Buf",
             Ty::Named(names.buffer.clone(), buffer_bytes),
-            "the double buffer shared with the monitor",
+            "the double buffer the sampler fills and the monitor reads",
         )
     };
     let sampler = Block {
