@@ -7,13 +7,15 @@
 use askama::Template;
 
 use super::literal::st_real;
-use crate::blocks::{Block, Init, blocks};
+use crate::blocks::{Block, Init, Section, Ty, blocks};
 use crate::cost::{Ops, cost};
 use crate::params::RealKind;
 use crate::plan::{ERROR_CODES, Plan};
 
 /// A declaration section, printed.
 pub struct GroupView {
+    /// The section.
+    pub section: Section,
     /// `VAR_INPUT`, `VAR CONSTANT`, ...
     pub keyword: &'static str,
     /// `Name : TYPE := init; (* doc *)`, aligned.
@@ -128,6 +130,16 @@ pub fn bodies(plan: &Plan) -> Result<Vec<(String, String)>, askama::Error> {
 
 /// Declaration sections of a block, printed and aligned.
 pub fn groups(block: &Block, real: RealKind) -> Vec<GroupView> {
+    groups_styled(block, &|t| t.st(real), &|i| st_init(i, real))
+}
+
+/// Declaration sections of a block, printed and aligned, with a dialect's spelling of types and
+/// initial values (the vendor containers quote type names or avoid exponents).
+pub fn groups_styled(
+    block: &Block,
+    ty: &dyn Fn(&Ty) -> String,
+    init: &dyn Fn(&Init) -> String,
+) -> Vec<GroupView> {
     block
         .groups
         .iter()
@@ -140,9 +152,9 @@ pub fn groups(block: &Block, real: RealKind) -> Vec<GroupView> {
                     let init = v
                         .init
                         .as_ref()
-                        .map(|i| format!(" := {}", st_init(i, real)))
+                        .map(|i| format!(" := {}", init(i)))
                         .unwrap_or_default();
-                    let decl = format!("{:width$} : {}{init};", v.name, v.ty.st(real));
+                    let decl = format!("{:width$} : {}{init};", v.name, ty(&v.ty));
                     if v.doc.is_empty() {
                         decl
                     } else {
@@ -151,6 +163,7 @@ pub fn groups(block: &Block, real: RealKind) -> Vec<GroupView> {
                 })
                 .collect();
             GroupView {
+                section: g.section,
                 keyword: if block.is_struct {
                     ""
                 } else {

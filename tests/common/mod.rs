@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod xml;
+
 use camgen::params::{GenArgs, Params, RealKind};
 
 /// The golden configuration grid (n, q, d) of the ST, C and vendor targets.
