@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::Command;
 
 use camgen::emit::container::Files;
-use camgen::emit::plcopen;
+use camgen::emit::{br, plcopen, scl, twincat};
 use camgen::params::{GenArgs, Params, RealKind};
 use camgen::plan::Plan;
 use camgen::scenario::{count_values, first_mismatch, run_native_for, standard};
@@ -263,13 +263,484 @@ fn plcopen_interface_and_bodies_run_bit_exact() {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// TwinCAT 3
+
+/// Rebuilds a plain ST unit from the CDATA of the `.TcDUT` and `.TcPOU` files, in the order the
+/// `.plcproj` items list them.
+fn st_from_twincat(plan: &Plan, files: &Files) -> String {
+    let items = xml::parse(file(
+        files,
+        &format!("{}.plcproj-items.xml", plan.params.name),
+    ));
+    let mut st = String::new();
+    let mut ids = Vec::new();
+    for group in items.all("ItemGroup") {
+        for c in group.all("Compile") {
+            let include = c.attr("Include").unwrap();
+            let (folder, name) = include.split_once('\\').unwrap();
+            assert_eq!(folder, plan.params.name);
+            assert_eq!(c.child("SubType").unwrap().text(), "Code");
+            let root = xml::parse(file(files, name));
+            assert_eq!(root.name, "TcPlcObject");
+            assert_eq!(root.attr("Version"), Some("1.1.0.1"));
+            if let Some(dut) = root.child("DUT") {
+                ids.push(dut.attr("Id").unwrap().to_string());
+                st.push_str(&dut.child("Declaration").unwrap().text());
+                st.push_str("\n\n");
+            } else {
+                let pou = root.child("POU").unwrap();
+                ids.push(pou.attr("Id").unwrap().to_string());
+                let decl = pou.child("Declaration").unwrap().text();
+                assert!(
+                    !decl.contains("END_FUNCTION_BLOCK"),
+                    "TwinCAT declarations have no END_"
+                );
+                st.push_str(&decl);
+                st.push('\n');
+                st.push_str(
+                    &pou.child("Implementation")
+                        .unwrap()
+                        .child("ST")
+                        .unwrap()
+                        .text(),
+                );
+                st.push_str("\nEND_FUNCTION_BLOCK\n\n");
+            }
+        }
+    }
+    assert_eq!(
+        ids.len(),
+        files.len() - 1,
+        "every object is listed in the items"
+    );
+    let mut unique = ids.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), ids.len(), "GUIDs are unique");
+    st
+}
+
+#[test]
+fn twincat_declarations_and_implementations_run_bit_exact() {
+    for plan in round_trip_plans() {
+        let files = twincat::emit_twincat(&plan).unwrap();
+        let st = st_from_twincat(&plan, &files);
+        let (s, v) = assert_bit_exact(&plan, &st, "TwinCAT");
+        println!(
+            "TwinCAT {}: {s} scenarios, {v} values bit-exact",
+            camgen::emit::st::command_line(&plan)
+        );
+    }
+}
+
+#[test]
+fn twincat_guids_depend_on_the_name_only() {
+    let a = twincat::emit_twincat(&Plan::new(&Params::defaults())).unwrap();
+    let b = twincat::emit_twincat(&small(2, 6, 5, RealKind::Real)).unwrap();
+    let id = |files: &Files, f: &str| {
+        let root = xml::parse(file(files, f));
+        root.child("POU").unwrap().attr("Id").unwrap().to_string()
+    };
+    assert_eq!(
+        id(&a, "CamHealth_Monitor.TcPOU"),
+        id(&b, "CamHealth_Monitor.TcPOU")
+    );
+    assert_ne!(
+        id(&a, "CamHealth_Monitor.TcPOU"),
+        id(&a, "CamHealth_Sampler.TcPOU")
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// B&R Automation Studio
+
+/// The body of `FUNCTION_BLOCK <name>` ... `END_FUNCTION_BLOCK` in a B&R `.st`.
+fn br_st_body(text: &str, name: &str) -> String {
+    let start = text
+        .find(&format!("FUNCTION_BLOCK {name}\n"))
+        .unwrap_or_else(|| panic!("no FUNCTION_BLOCK {name}"));
+    let body = &text[start + "FUNCTION_BLOCK \n".len() + name.len()..];
+    let end = body.rfind("END_FUNCTION_BLOCK").unwrap();
+    assert!(
+        !body[..end].contains("END_VAR"),
+        "{name}.st declares variables"
+    );
+    body[..end].to_string()
+}
+
+fn assert_lby_lists_every_file(files: &Files, lby: &str) {
+    let descriptor = xml::parse(file(files, lby));
+    assert_eq!(descriptor.name, "Library");
+    let version = descriptor.attr("Version").unwrap();
+    let parts: Vec<&str> = version.split('.').collect();
+    assert!(
+        parts.len() == 3 && parts[1].len() == 2,
+        "Version {version} is not X.YY.Z"
+    );
+    let mut listed: Vec<String> = descriptor
+        .child("Files")
+        .unwrap()
+        .all("File")
+        .map(|f| f.text())
+        .collect();
+    let mut present: Vec<String> = files
+        .iter()
+        .map(|f| f.0.clone())
+        .filter(|f| f != lby)
+        .collect();
+    listed.sort();
+    present.sort();
+    assert_eq!(listed, present, "{lby} lists every file");
+}
+
+/// `.typ` + `.fun` with each block's `.st` body put before its END_FUNCTION_BLOCK; checks that
+/// the `.lby` lists exactly the other files.
+fn st_from_br(plan: &Plan, files: &Files, lby: &str, ext: &str) -> (String, Vec<String>) {
+    let lib = &plan.params.name;
+    assert_lby_lists_every_file(files, lby);
+    let mut st = file(files, &format!("{lib}.typ")).to_string();
+    st.push('\n');
+    let mut current = None;
+    let mut bodies = Vec::new();
+    for line in file(files, &format!("{lib}.fun")).lines() {
+        if let Some(rest) = line.strip_prefix("FUNCTION_BLOCK ") {
+            current = Some(rest.split_whitespace().next().unwrap().to_string());
+        }
+        if line == "END_FUNCTION_BLOCK" {
+            let name = current.take().unwrap();
+            let body = br_st_body(file(files, &format!("{name}.{ext}")), &name);
+            st.push_str(&body);
+            bodies.push(name);
+        }
+        st.push_str(line);
+        st.push('\n');
+    }
+    (st, bodies)
+}
+
+#[test]
+fn br_fun_typ_and_st_recombined_run_bit_exact() {
+    for plan in round_trip_plans() {
+        let files = br::emit_br(&plan).unwrap();
+        let (st, bodies) = st_from_br(&plan, &files, "IEC.lby", "st");
+        assert_eq!(bodies.len(), 4);
+        for (path, text) in &files {
+            if !path.ends_with(".lby") {
+                let code: String = strip_comments(text);
+                assert!(
+                    !code.contains(['e', 'E']) || !has_exponent_literal(&code),
+                    "{path}: a real literal with an exponent (B&R rejects them in declarations)"
+                );
+            }
+        }
+        let (s, v) = assert_bit_exact(&plan, &st, "B&R");
+        println!(
+            "B&R IEC {}: {s} scenarios, {v} values bit-exact",
+            camgen::emit::st::command_line(&plan)
+        );
+    }
+}
+
+fn strip_comments(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("(*") {
+        out.push_str(&rest[..i]);
+        let end = rest[i..].find("*)").unwrap() + i + 2;
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A digit, `.`, digits, then `E`: `1.0E-8`.
+fn has_exponent_literal(code: &str) -> bool {
+    let b = code.as_bytes();
+    (1..b.len()).any(|i| {
+        (b[i] == b'E' || b[i] == b'e') && b[i - 1].is_ascii_digit() && {
+            let mut j = i - 1;
+            while j > 0 && b[j].is_ascii_digit() {
+                j -= 1;
+            }
+            b[j] == b'.'
+        }
+    })
+}
+
+#[test]
+fn br_c_container_wraps_the_given_bodies() {
+    let plan = Plan::new(&Params::defaults());
+    let bodies = stand_in_c_bodies(&plan);
+    let files = br::emit_br_c(&plan, &bodies).unwrap();
+    let lby = xml::parse(file(&files, "ANSIC.lby"));
+    assert_eq!(lby.attr("SubType"), Some("ANSIC"));
+    let fun = file(&files, "CamHealth.fun");
+    assert!(
+        !fun.contains("VAR_TEMP") && !fun.contains("VAR CONSTANT"),
+        "instance data only"
+    );
+    assert!(fun.contains("VAR RETAIN") && fun.contains("VAR_IN_OUT"));
+    for (name, _) in &bodies {
+        let c = file(&files, &format!("{name}.c"));
+        assert!(c.contains("#include \"CamHealth.h\""));
+        assert!(c.contains(&format!(
+            "void {name}(struct {name}* inst)\n{{\n\t(void)inst; /* stand-in body */\n}}"
+        )));
+        assert!(
+            !c.contains("typedef") && !c.contains("struct {"),
+            "never redefines the instance struct"
+        );
+    }
+    // The descriptor lists exactly the files; the .typ is the IEC library's.
+    assert_lby_lists_every_file(&files, "ANSIC.lby");
+    assert_eq!(
+        file(&files, "CamHealth.typ"),
+        file(&br::emit_br(&plan).unwrap(), "CamHealth.typ")
+    );
+    let missing = br::emit_br_c(&plan, &bodies[..3]).unwrap_err().to_string();
+    assert!(
+        missing.contains("no C body for CamHealth_Monitor"),
+        "{missing}"
+    );
+}
+
+#[test]
+fn br_rejects_a_library_name_over_ten_characters() {
+    let plan = Plan::new(
+        &GenArgs {
+            name: Some("CamHealthAx1".into()),
+            ..Default::default()
+        }
+        .resolve()
+        .unwrap(),
+    );
+    let e = br::check_names(&plan).unwrap_err();
+    assert!(e.contains("at most 10"), "{e}");
+    assert!(br::emit_br(&plan).is_err());
+    // The other vendors accept it: their limits are 24 (names.rs) or more.
+    assert!(plcopen::emit_plcopen(&plan).is_ok());
+    assert!(scl::emit_scl(&plan).is_ok());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Siemens SCL
+
+/// Undoes the SCL dialect: drops pragmas, VERSION, BEGIN and `//` lines, writes `TYPE X :`,
+/// unquotes names and strips the `#` prefix (not the `#` of `16#8101`).
+fn st_from_scl(text: &str) -> String {
+    let mut st = String::new();
+    for line in text.lines() {
+        let t = line.trim();
+        if t == "BEGIN"
+            || t.starts_with("VERSION :")
+            || t.starts_with("//")
+            || (t.starts_with('{') && t.ends_with('}'))
+        {
+            continue;
+        }
+        if let Some(name) = t.strip_prefix("TYPE \"") {
+            st.push_str(&format!("TYPE {} :\n", name.trim_end_matches('"')));
+            continue;
+        }
+        st.push_str(line);
+        st.push('\n');
+    }
+    let st = st.replace('"', "");
+    let b: Vec<char> = st.chars().collect();
+    let mut out = String::new();
+    for (i, &c) in b.iter().enumerate() {
+        if c == '#'
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric())
+            && b.get(i + 1)
+                .is_some_and(|n| n.is_ascii_alphabetic() || *n == '_')
+        {
+            continue;
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Independent of the rewriter: in every SCL body, each mention of one of the block's variables
+/// carries `#`, except member names after `.` and formal parameters (`Name :=` inside a call).
+fn assert_every_local_has_a_hash(plan: &Plan, text: &str) {
+    for b in camgen::blocks::blocks(plan).iter().filter(|b| !b.is_struct) {
+        let start = text
+            .find(&format!("FUNCTION_BLOCK \"{}\"", b.name))
+            .unwrap();
+        let body = &text[start..];
+        let body = &body[body.find("\nBEGIN\n").unwrap()..body.find("END_FUNCTION_BLOCK").unwrap()];
+        let code = strip_comments(body);
+        let c: Vec<char> = code.chars().collect();
+        let mut depth = 0;
+        let mut i = 0;
+        while i < c.len() {
+            match c[i] {
+                '(' => depth += 1,
+                ')' => depth -= 1,
+                ch if ch.is_ascii_alphabetic()
+                    && (i == 0 || !(c[i - 1].is_ascii_alphanumeric() || c[i - 1] == '_')) =>
+                {
+                    let mut j = i;
+                    while j < c.len() && (c[j].is_ascii_alphanumeric() || c[j] == '_') {
+                        j += 1;
+                    }
+                    let word: String = c[i..j].iter().collect();
+                    let prev = if i > 0 { c[i - 1] } else { ' ' };
+                    let after: String = c[j..].iter().collect::<String>();
+                    let formal = depth > 0 && after.trim_start().starts_with(":=");
+                    if b.vars().any(|(_, v)| v.name.eq_ignore_ascii_case(&word))
+                        && prev != '#'
+                        && prev != '.'
+                        && !formal
+                    {
+                        panic!("{}: '{word}' without # in SCL", b.name);
+                    }
+                    i = j;
+                    continue;
+                }
+                _ => {}
+            }
+            i += 1;
+        }
+    }
+}
+
+#[test]
+fn scl_with_its_dialect_undone_runs_bit_exact() {
+    for plan in round_trip_plans() {
+        let files = scl::emit_scl(&plan).unwrap();
+        let text = file(&files, &format!("{}.scl", plan.params.name));
+        assert_every_local_has_a_hash(&plan, text);
+        assert_eq!(text.matches("{ S7_Optimized_Access := 'TRUE' }").count(), 4);
+        assert_eq!(text.matches("\nBEGIN\n").count(), 4);
+        assert!(text.contains(&format!("TYPE \"{}\"\nVERSION : 0.1\n", plan.names.buffer)));
+        assert!(text.contains(&format!("Buf : \"{}\";", plan.names.buffer)));
+        let st = st_from_scl(text);
+        let (s, v) = assert_bit_exact(&plan, &st, "SCL");
+        println!(
+            "SCL {}: {s} scenarios, {v} values bit-exact",
+            camgen::emit::st::command_line(&plan)
+        );
+    }
+}
+
+#[test]
+fn scl_rewriter_leaves_members_formals_and_functions_alone() {
+    let plan = Plan::new(&Params::defaults());
+    let bl = camgen::blocks::blocks(&plan);
+    let monitor = bl.iter().find(|b| b.name == plan.names.monitor).unwrap();
+    let globals = vec![plan.names.buffer.clone()];
+    let got = scl::scl_body(
+        "Diff(X := Torque, Boundary := Buf.Boundary[Bank, Pos] OR (Pos = 0)); (* Pos *)\nNrmse := SQRT(Num / Den);",
+        monitor,
+        &globals,
+    )
+    .unwrap();
+    assert_eq!(
+        got,
+        "#Diff(X := #Torque, Boundary := #Buf.Boundary[#Bank, #Pos] OR (#Pos = 0)); (* Pos *)\n#Nrmse := SQRT(#Num / #Den);"
+    );
+    let e = scl::scl_body("Nrmse := Unknown;", monitor, &globals).unwrap_err();
+    assert!(e.contains("'Unknown'"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Golden snapshots and determinism
+
+fn all_targets(plan: &Plan) -> Vec<(&'static str, Files)> {
+    vec![
+        ("plcopen", plcopen::emit_plcopen(plan).unwrap()),
+        ("twincat", twincat::emit_twincat(plan).unwrap()),
+        ("br", br::emit_br(plan).unwrap()),
+        (
+            "br_c",
+            br::emit_br_c(plan, &stand_in_c_bodies(plan)).unwrap(),
+        ),
+        ("scl", scl::emit_scl(plan).unwrap()),
+    ]
+}
+
+fn golden_plans() -> Vec<(String, Plan)> {
+    vec![
+        ("default".into(), Plan::new(&Params::defaults())),
+        (
+            common::grid_name(1, 0, 3, RealKind::Real),
+            Plan::new(&common::grid_params(1, 0, 3, RealKind::Real)),
+        ),
+    ]
+}
+
+#[test]
+fn golden_vendor_packages() {
+    for (config, plan) in golden_plans() {
+        for (target, files) in all_targets(&plan) {
+            let mut text = String::new();
+            for (path, contents) in &files {
+                text.push_str(&format!("===== {path} =====\n{contents}"));
+            }
+            insta::with_settings!({
+                snapshot_path => "../golden",
+                prepend_module_to_snapshot => false,
+            }, {
+                insta::assert_snapshot!(format!("vendor_{target}_{config}"), common::redact_version(&text));
+            });
+        }
+    }
+}
+
+#[test]
+fn same_parameters_same_bytes_and_plain_ascii() {
+    for (_, plan) in golden_plans() {
+        let a = all_targets(&plan);
+        let b = all_targets(&Plan::new(&plan.params.clone()));
+        assert_eq!(a, b);
+        for (target, files) in &a {
+            for (path, text) in files {
+                assert!(text.is_ascii(), "{target}/{path}: non-ASCII");
+                assert!(
+                    !text.contains("{{") && !text.contains("{%"),
+                    "{target}/{path}: template tag"
+                );
+                assert!(!text.contains('\r'), "{target}/{path}: CR");
+            }
+        }
+    }
+}
+
 #[test]
 #[ignore]
 fn dump_for_review() {
     let plan = small(2, 6, 5, RealKind::Lreal);
     let out = Path::new("/tmp/camgen-review");
     let _ = std::fs::create_dir_all(out);
-    for (p, t) in plcopen::emit_plcopen(&plan).unwrap() {
-        std::fs::write(out.join(p), t).unwrap();
+    let stand_in = stand_in_c_bodies(&plan);
+    for (dir, files) in [
+        ("plcopen", plcopen::emit_plcopen(&plan).unwrap()),
+        ("twincat", twincat::emit_twincat(&plan).unwrap()),
+        ("br", br::emit_br(&plan).unwrap()),
+        ("br-c", br::emit_br_c(&plan, &stand_in).unwrap()),
+        ("scl", scl::emit_scl(&plan).unwrap()),
+    ] {
+        std::fs::create_dir_all(out.join(dir)).unwrap();
+        for (p, t) in files {
+            std::fs::write(out.join(dir).join(p), t).unwrap();
+        }
     }
+}
+
+/// A trivial stand-in for the C target's bodies (the C emitter is written elsewhere): enough to
+/// check the container, not C code of the algorithm.
+fn stand_in_c_bodies(plan: &Plan) -> Vec<(String, String)> {
+    let n = &plan.names;
+    [&n.diff, &n.oriv, &n.sampler, &n.monitor]
+        .iter()
+        .map(|b| {
+            (
+                b.to_string(),
+                "\t(void)inst; /* stand-in body */".to_string(),
+            )
+        })
+        .collect()
 }

@@ -30,6 +30,18 @@ pub fn st_real(x: f64, real: RealKind) -> String {
     }
 }
 
+/// An IEC real literal without an exponent, for toolchains that reject exponents in declarations
+/// (B&R): the shortest round-trip digits written out positionally, `1.0E10` as `10000000000.0`,
+/// `1.0E-8` as `0.00000001`, `f64::MAX` as 309 digits.
+pub fn st_real_positional(x: f64, real: RealKind) -> String {
+    // Rust's `{}` prints the shortest round-trip digits and never an exponent.
+    let s = match real {
+        RealKind::Lreal => format!("{x}"),
+        RealKind::Real => format!("{}", x as f32),
+    };
+    if s.contains('.') { s } else { format!("{s}.0") }
+}
+
 /// A C floating literal: `0.1`, `1.0e-8`; with an `f` suffix for float.
 pub fn c_real(x: f64, real: RealKind) -> String {
     let suffix = match real {
@@ -57,6 +69,21 @@ mod tests {
         assert_eq!(st_real(0.1, RealKind::Real), "0.1");
         assert_eq!(c_real(0.1, RealKind::Real), "0.1f");
         assert_eq!(c_real(1e-8, RealKind::Lreal), "1.0e-8");
+    }
+
+    #[test]
+    fn positional_literals_round_trip_without_exponent() {
+        assert_eq!(st_real_positional(1e10, RealKind::Lreal), "10000000000.0");
+        assert_eq!(st_real_positional(1e-8, RealKind::Lreal), "0.00000001");
+        assert_eq!(st_real_positional(0.1, RealKind::Real), "0.1");
+        for x in [f64::MAX, 1e30, 1e-300, 0.1, 123.456] {
+            let s = st_real_positional(x, RealKind::Lreal);
+            assert!(!s.contains(['e', 'E']), "{s}");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits());
+        }
+        let s = st_real_positional(f32::MAX as f64, RealKind::Real);
+        assert!(!s.contains(['e', 'E']), "{s}");
+        assert_eq!(s.parse::<f32>().unwrap(), f32::MAX);
     }
 
     #[test]

@@ -1,0 +1,5 @@
+(* {{ comment }} *)
+(* {{ doc }} *)
+FUNCTION_BLOCK {{ name }}
+{{ body }}
+END_FUNCTION_BLOCK
