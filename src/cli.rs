@@ -55,8 +55,11 @@ pub struct GenerateArgs {
     /// Write the example PROGRAM pair (two-task wiring) instead of the library.
     #[arg(long)]
     pub example: bool,
-    /// Write to this file instead of stdout (atomically: the file appears complete or not at all).
-    #[arg(short = 'o', long, value_name = "FILE")]
+    /// Where to write. One-file targets (st, plcopen, scl): a FILE, stdout without -o.
+    /// Package targets (twincat, br): a DIR, required. Written atomically: the file or directory
+    /// appears complete or not at all; an existing DIR is replaced only if it holds nothing but
+    /// files this target writes.
+    #[arg(short = 'o', long, value_name = "FILE|DIR")]
     pub output: Option<PathBuf>,
 }
 
@@ -65,6 +68,30 @@ pub struct GenerateArgs {
 pub enum Target {
     /// One portable IEC 61131-3 Structured Text file.
     St,
+    /// One PLCopen XML TC6 v2.01 file (CODESYS, TwinCAT, any PLCopen importer).
+    Plcopen,
+    /// A directory of TwinCAT 3 .TcDUT/.TcPOU files and the .plcproj items to add.
+    Twincat,
+    /// A B&R Automation Studio IEC library directory (named after --name).
+    Br,
+    /// A B&R Automation Studio ANSI C library directory (needs the C emitter).
+    BrC,
+    /// One Siemens TIA Portal SCL external source file.
+    Scl,
+}
+
+impl Target {
+    /// The flag value, for messages.
+    pub fn flag(self) -> &'static str {
+        match self {
+            Target::St => "st",
+            Target::Plcopen => "plcopen",
+            Target::Twincat => "twincat",
+            Target::Br => "br",
+            Target::BrC => "br-c",
+            Target::Scl => "scl",
+        }
+    }
 }
 
 /// `camgen verify`.
@@ -154,18 +181,63 @@ pub fn run(cli: Cli) -> ExitCode {
 
 fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
     let plan = Plan::new(&args.params.resolve()?);
-    let text = match (args.target, args.example) {
-        (Target::St, false) => emit::st::emit_st(&plan),
-        (Target::St, true) => emit::st::emit_example(&plan),
+    let target = args.target;
+    if args.example && target != Target::St {
+        return Err(UsageError(format!(
+            "--example: accepted only with --target st (the example PROGRAMs are plain ST), not with --target {}",
+            target.flag()
+        )));
     }
-    .map_err(|e| UsageError(format!("internal error while rendering: {e}")))?;
-    match &args.output {
-        Some(path) => {
-            write_atomic(path, text.as_bytes())?;
-            Ok(String::new())
+    let render = |e: askama::Error| UsageError(format!("internal error while rendering: {e}"));
+    let one = |files: emit::container::Files| files.into_iter().next().map(|f| f.1);
+    let text = match target {
+        Target::St if args.example => Some(emit::st::emit_example(&plan).map_err(render)?),
+        Target::St => Some(emit::st::emit_st(&plan).map_err(render)?),
+        Target::Plcopen => one(emit::plcopen::emit_plcopen(&plan).map_err(render)?),
+        Target::Scl => one(emit::scl::emit_scl(&plan).map_err(render)?),
+        Target::Twincat | Target::Br => None,
+        Target::BrC => {
+            return Err(UsageError(
+                "--target br-c: not available yet: the B&R ANSI C library needs the C bodies of the C target (src/emit/c.rs), which this build does not have; --target br gives the IEC library".into(),
+            ));
         }
-        None => Ok(text),
+    };
+    if let Some(text) = text {
+        return match &args.output {
+            Some(path) if path.is_dir() => Err(UsageError(format!(
+                "-o {}: is a directory; --target {} writes one file, give its file name",
+                path.display(),
+                target.flag()
+            ))),
+            Some(path) => {
+                write_atomic(path, text.as_bytes())?;
+                Ok(String::new())
+            }
+            None => Ok(text),
+        };
     }
+    let dir = args.output.as_ref().ok_or_else(|| {
+        UsageError(format!(
+            "--target {} writes a directory of files: give it with -o DIR",
+            target.flag()
+        ))
+    })?;
+    let files = match target {
+        Target::Br => {
+            emit::br::check_names(&plan).map_err(UsageError)?;
+            let lib = &plan.params.name;
+            if dir.file_name().map(|n| n.to_string_lossy().into_owned()) != Some(lib.clone()) {
+                return Err(UsageError(format!(
+                    "-o {}: an Automation Studio library folder must carry the library's name; accepted: a directory named {lib} (e.g. -o Logical/Libraries/{lib})",
+                    dir.display()
+                )));
+            }
+            emit::br::emit_br(&plan).map_err(render)?
+        }
+        _ => emit::twincat::emit_twincat(&plan).map_err(render)?,
+    };
+    write_dir_atomic(dir, &files)?;
+    Ok(String::new())
 }
 
 /// Exit code 0 when everything matched, 1 on a mismatch, 2 on bad input.
@@ -266,6 +338,78 @@ pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), UsageError> {
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(UsageError(format!("-o {}: {e}", path.display())));
+    }
+    Ok(())
+}
+
+/// Writes a package directory atomically: every file into a temporary directory beside `dir`,
+/// then renamed into place, so `dir` is never half-written. An existing `dir` is replaced only if
+/// it holds nothing but regular files with the names this package writes (camgen's own output
+/// of an earlier run); anything else is refused, untouched.
+pub fn write_dir_atomic(dir: &Path, files: &[(String, String)]) -> Result<(), UsageError> {
+    let shown = dir.display();
+    let err = |what: String| UsageError(format!("-o {shown}: {what}"));
+    let parent = match dir.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        return Err(err(format!(
+            "the directory {} does not exist",
+            parent.display()
+        )));
+    }
+    let name = dir
+        .file_name()
+        .ok_or_else(|| err("not a directory name".into()))?
+        .to_string_lossy()
+        .into_owned();
+    let exists = dir.symlink_metadata().is_ok();
+    if exists {
+        if !dir.is_dir()
+            || dir
+                .symlink_metadata()
+                .is_ok_and(|m| m.file_type().is_symlink())
+        {
+            return Err(err("exists and is not a directory".into()));
+        }
+        let entries = std::fs::read_dir(dir).map_err(|e| err(e.to_string()))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| err(e.to_string()))?;
+            let file_name = entry.file_name().to_string_lossy().into_owned();
+            let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+            if !is_file || !files.iter().any(|(p, _)| *p == file_name) {
+                return Err(err(format!(
+                    "holds '{file_name}', which is not a file of this package; refusing to replace the directory (remove it yourself or choose another)"
+                )));
+            }
+        }
+    }
+    let tmp = parent.join(format!(".{name}.camgen-tmp"));
+    let old = parent.join(format!(".{name}.camgen-old"));
+    let fail = |e: std::io::Error, tmp: &Path| {
+        let _ = std::fs::remove_dir_all(tmp);
+        err(e.to_string())
+    };
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::create_dir(&tmp).map_err(|e| err(e.to_string()))?;
+    for (path, text) in files {
+        std::fs::write(tmp.join(path), text).map_err(|e| fail(e, &tmp))?;
+    }
+    if exists {
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(|e| fail(e, &tmp))?;
+        }
+        std::fs::rename(dir, &old).map_err(|e| fail(e, &tmp))?;
+        if let Err(e) = std::fs::rename(&tmp, dir) {
+            let _ = std::fs::rename(&old, dir);
+            return Err(fail(e, &tmp));
+        }
+        let _ = std::fs::remove_dir_all(&old);
+    } else {
+        std::fs::rename(&tmp, dir).map_err(|e| fail(e, &tmp))?;
     }
     Ok(())
 }
