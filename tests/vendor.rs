@@ -709,27 +709,6 @@ fn same_parameters_same_bytes_and_plain_ascii() {
     }
 }
 
-#[test]
-#[ignore]
-fn dump_for_review() {
-    let plan = small(2, 6, 5, RealKind::Lreal);
-    let out = Path::new("/tmp/camgen-review");
-    let _ = std::fs::create_dir_all(out);
-    let stand_in = stand_in_c_bodies(&plan);
-    for (dir, files) in [
-        ("plcopen", plcopen::emit_plcopen(&plan).unwrap()),
-        ("twincat", twincat::emit_twincat(&plan).unwrap()),
-        ("br", br::emit_br(&plan).unwrap()),
-        ("br-c", br::emit_br_c(&plan, &stand_in).unwrap()),
-        ("scl", scl::emit_scl(&plan).unwrap()),
-    ] {
-        std::fs::create_dir_all(out.join(dir)).unwrap();
-        for (p, t) in files {
-            std::fs::write(out.join(dir).join(p), t).unwrap();
-        }
-    }
-}
-
 /// A trivial stand-in for the C target's bodies (the C emitter is written elsewhere): enough to
 /// check the container, not C code of the algorithm.
 fn stand_in_c_bodies(plan: &Plan) -> Vec<(String, String)> {

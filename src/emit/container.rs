@@ -71,8 +71,11 @@ pub fn vendor_order(section: Section) -> u8 {
     }
 }
 
+/// A function block with its statement list.
+pub type FbWithBody = (Block, String);
+
 /// The STRUCT types, and the function blocks each with its statement list, in declaration order.
-pub fn split(plan: &Plan) -> Result<(Vec<Block>, Vec<(Block, String)>), askama::Error> {
+pub fn split(plan: &Plan) -> Result<(Vec<Block>, Vec<FbWithBody>), askama::Error> {
     let bodies = super::st::bodies(plan)?;
     let mut types = Vec::new();
     let mut fbs = Vec::new();
