@@ -723,3 +723,31 @@ fn stand_in_c_bodies(plan: &Plan) -> Vec<(String, String)> {
         })
         .collect()
 }
+
+/// The checks can fail: a `#` dropped from the SCL is caught, and so is a changed operation
+/// order inside a container's body.
+#[test]
+fn container_checks_catch_a_broken_package() {
+    let plan = small(2, 6, 5, RealKind::Lreal);
+    let text = scl::emit_scl(&plan).unwrap().remove(0).1;
+    let dropped = text.replacen("#Nrmse := SQRT", "Nrmse := SQRT", 1);
+    assert_ne!(dropped, text);
+    let caught = std::panic::catch_unwind(|| assert_every_local_has_a_hash(&plan, &dropped));
+    assert!(caught.is_err(), "a missing # went unnoticed");
+
+    let files = twincat::emit_twincat(&plan).unwrap();
+    let from = "Theta[i] := Theta[i] + (K0[i] * E0 + K1[i] * E1);";
+    let mutated: Files = files
+        .into_iter()
+        .map(|(p, t)| {
+            (
+                p,
+                t.replace(from, "Theta[i] := (Theta[i] + K0[i] * E0) + K1[i] * E1;"),
+            )
+        })
+        .collect();
+    let st = st_from_twincat(&plan, &mutated);
+    let sc = &standard(&plan, 2, 5).unwrap()[0];
+    let got = run_st(&plan, &st, sc).unwrap();
+    assert!(first_mismatch(&run_native_for(&plan, sc), &got, "TwinCAT").is_some());
+}
