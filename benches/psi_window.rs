@@ -12,7 +12,10 @@ use camgen::sim::paper_trace;
 use camgen::simulate::paper_params;
 
 fn table<F: Real>(real: RealKind, psis: &[f64]) {
-    println!("{}: worst |theta - theta_batch| / |theta_batch| over seeds 0..5 ('fault' = ERR_NUMERIC)", real.st_name());
+    println!(
+        "{}: worst |theta - theta_batch| / |theta_batch| over seeds 0..5 ('fault' = ERR_NUMERIC)",
+        real.st_name()
+    );
     print!("{:>8}", "scale");
     for psi in psis {
         print!("{:>9}", format!("{psi:e}"));
@@ -43,6 +46,12 @@ fn table<F: Real>(real: RealKind, psis: &[f64]) {
 }
 
 fn main() {
-    table::<f64>(RealKind::Lreal, &[1e2, 1e6, 1e10, 1e14, 1e18, 1e22, 1e26, 1e30]);
-    table::<f32>(RealKind::Real, &[1e2, 1e4, 1e6, 1e8, 1e10, 1e12, 1e14, 1e16, 1e20]);
+    table::<f64>(
+        RealKind::Lreal,
+        &[1e2, 1e6, 1e10, 1e14, 1e18, 1e22, 1e26, 1e30],
+    );
+    table::<f32>(
+        RealKind::Real,
+        &[1e2, 1e4, 1e6, 1e8, 1e10, 1e12, 1e14, 1e16, 1e20],
+    );
 }

@@ -74,8 +74,10 @@ pub enum Target {
     Twincat,
     /// A B&R Automation Studio IEC library directory (named after --name).
     Br,
-    /// A B&R Automation Studio ANSI C library directory (needs the C emitter).
+    /// A B&R Automation Studio ANSI C library directory (named after --name).
     BrC,
+    /// A directory with `<Prefix>.h` and `<Prefix>.c`: plain C99 function blocks.
+    C,
     /// One Siemens TIA Portal SCL external source file.
     Scl,
 }
@@ -89,6 +91,7 @@ impl Target {
             Target::Twincat => "twincat",
             Target::Br => "br",
             Target::BrC => "br-c",
+            Target::C => "c",
             Target::Scl => "scl",
         }
     }
@@ -195,12 +198,7 @@ fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
         Target::St => Some(emit::st::emit_st(&plan).map_err(render)?),
         Target::Plcopen => one(emit::plcopen::emit_plcopen(&plan).map_err(render)?),
         Target::Scl => one(emit::scl::emit_scl(&plan).map_err(render)?),
-        Target::Twincat | Target::Br => None,
-        Target::BrC => {
-            return Err(UsageError(
-                "--target br-c: not available yet: the B&R ANSI C library needs the C bodies of the C target (src/emit/c.rs), which this build does not have; --target br gives the IEC library".into(),
-            ));
-        }
+        Target::Twincat | Target::Br | Target::BrC | Target::C => None,
     };
     if let Some(text) = text {
         return match &args.output {
@@ -223,7 +221,7 @@ fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
         ))
     })?;
     let files = match target {
-        Target::Br => {
+        Target::Br | Target::BrC => {
             emit::br::check_names(&plan).map_err(UsageError)?;
             let lib = &plan.params.name;
             if dir.file_name().map(|n| n.to_string_lossy().into_owned()) != Some(lib.clone()) {
@@ -232,8 +230,13 @@ fn generate(args: &GenerateArgs) -> Result<String, UsageError> {
                     dir.display()
                 )));
             }
-            emit::br::emit_br(&plan).map_err(render)?
+            if target == Target::Br {
+                emit::br::emit_br(&plan).map_err(render)?
+            } else {
+                emit::br::emit_br_c(&plan).map_err(render)?
+            }
         }
+        Target::C => emit::c::emit_c(&plan).map_err(render)?,
         _ => emit::twincat::emit_twincat(&plan).map_err(render)?,
     };
     write_dir_atomic(dir, &files)?;

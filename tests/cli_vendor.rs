@@ -164,16 +164,28 @@ fn br_library_folder_is_named_after_the_library() {
 }
 
 #[test]
-fn br_c_says_it_is_not_available_yet() {
+fn br_c_and_c_write_their_directories() {
     let dir = tempfile::tempdir().unwrap();
     let out = camgen(&["--target", "br-c", "-o", "CamHealth"], dir.path());
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("not available yet"),
-        "{}",
-        stderr(&out)
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut got: Vec<String> = std::fs::read_dir(dir.path().join("CamHealth"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    got.sort();
+    assert_eq!(
+        got,
+        ["ANSIC.lby", "CamHealth.c", "CamHealth.fun", "CamHealth.typ"]
     );
-    assert!(names(dir.path()).is_empty());
+    let out = camgen(&["--target", "c", "-o", "cdir"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        dir.path().join("cdir/CamHealth.h").is_file()
+            && dir.path().join("cdir/CamHealth.c").is_file()
+    );
+    let out = camgen(&["--target", "c"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("-o DIR"), "{}", stderr(&out));
 }
 
 #[test]

@@ -469,10 +469,9 @@ fn has_exponent_literal(code: &str) -> bool {
 }
 
 #[test]
-fn br_c_container_wraps_the_given_bodies() {
+fn br_c_library_builds_the_c_target_against_the_as_header() {
     let plan = Plan::new(&Params::defaults());
-    let bodies = stand_in_c_bodies(&plan);
-    let files = br::emit_br_c(&plan, &bodies).unwrap();
+    let files = br::emit_br_c(&plan).unwrap();
     let lby = xml::parse(file(&files, "ANSIC.lby"));
     assert_eq!(lby.attr("SubType"), Some("ANSIC"));
     let fun = file(&files, "CamHealth.fun");
@@ -481,27 +480,35 @@ fn br_c_container_wraps_the_given_bodies() {
         "instance data only"
     );
     assert!(fun.contains("VAR RETAIN") && fun.contains("VAR_IN_OUT"));
-    for (name, _) in &bodies {
-        let c = file(&files, &format!("{name}.c"));
-        assert!(c.contains("#include \"CamHealth.h\""));
-        assert!(c.contains(&format!(
-            "void {name}(struct {name}* inst)\n{{\n\t(void)inst; /* stand-in body */\n}}"
-        )));
+    let c = file(&files, "CamHealth.c");
+    assert!(c.contains("#include <bur/plctypes.h>") && c.contains("#include \"CamHealth.h\""));
+    assert!(
+        c.contains("#define CAMHEALTH_ORDER 2"),
+        "the constants are defined here"
+    );
+    for fb in [
+        "CamHealth_Diff",
+        "CamHealth_Oriv",
+        "CamHealth_Sampler",
+        "CamHealth_Monitor",
+    ] {
         assert!(
-            !c.contains("typedef") && !c.contains("struct {"),
-            "never redefines the instance struct"
+            c.contains(&format!("void {fb}(struct {fb}* inst)\n{{")),
+            "{fb}"
+        );
+        assert!(
+            !c.contains(&format!("struct {fb} {{")),
+            "never redefines the instance struct of {fb}"
         );
     }
-    // The descriptor lists exactly the files; the .typ is the IEC library's.
+    // The blocks are the C target's, statement for statement.
+    let plain = file(&camgen::emit::c::emit_c(&plan).unwrap(), "CamHealth.c").to_string();
+    let body = |t: &str| t[t.find("void CamHealth_Diff(").unwrap()..].to_string();
+    assert_eq!(body(c), body(&plain));
     assert_lby_lists_every_file(&files, "ANSIC.lby");
     assert_eq!(
         file(&files, "CamHealth.typ"),
         file(&br::emit_br(&plan).unwrap(), "CamHealth.typ")
-    );
-    let missing = br::emit_br_c(&plan, &bodies[..3]).unwrap_err().to_string();
-    assert!(
-        missing.contains("no C body for CamHealth_Monitor"),
-        "{missing}"
     );
 }
 
@@ -654,10 +661,7 @@ fn all_targets(plan: &Plan) -> Vec<(&'static str, Files)> {
         ("plcopen", plcopen::emit_plcopen(plan).unwrap()),
         ("twincat", twincat::emit_twincat(plan).unwrap()),
         ("br", br::emit_br(plan).unwrap()),
-        (
-            "br_c",
-            br::emit_br_c(plan, &stand_in_c_bodies(plan)).unwrap(),
-        ),
+        ("br_c", br::emit_br_c(plan).unwrap()),
         ("scl", scl::emit_scl(plan).unwrap()),
     ]
 }
@@ -709,21 +713,6 @@ fn same_parameters_same_bytes_and_plain_ascii() {
     }
 }
 
-/// A trivial stand-in for the C target's bodies (the C emitter is written elsewhere): enough to
-/// check the container, not C code of the algorithm.
-fn stand_in_c_bodies(plan: &Plan) -> Vec<(String, String)> {
-    let n = &plan.names;
-    [&n.diff, &n.oriv, &n.sampler, &n.monitor]
-        .iter()
-        .map(|b| {
-            (
-                b.to_string(),
-                "\t(void)inst; /* stand-in body */".to_string(),
-            )
-        })
-        .collect()
-}
-
 /// The checks can fail: a `#` dropped from the SCL is caught, and so is a changed operation
 /// order inside a container's body.
 #[test]
@@ -750,4 +739,42 @@ fn container_checks_catch_a_broken_package() {
     let sc = &standard(&plan, 2, 5).unwrap()[0];
     let got = run_st(&plan, &st, sc).unwrap();
     assert!(first_mismatch(&run_native_for(&plan, sc), &got, "TwinCAT").is_some());
+}
+
+/// The B&R C source compiles with -Werror against a stand-in for the header Automation Studio
+/// generates (camgen's own C header declares the same structs) and an empty `bur/plctypes.h`.
+#[test]
+fn br_c_source_compiles_against_a_stand_in_as_header() {
+    let cc = camgen::cbuild::compiler().expect("a C compiler ($CC or cc) for this test");
+    let plan = Plan::new(&Params::defaults());
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("bur")).unwrap();
+    std::fs::write(dir.path().join("bur/plctypes.h"), "/* stand-in */\n").unwrap();
+    let c_files = camgen::emit::c::emit_c(&plan).unwrap();
+    std::fs::write(
+        dir.path().join("CamHealth.h"),
+        file(&c_files, "CamHealth.h"),
+    )
+    .unwrap();
+    let br = br::emit_br_c(&plan).unwrap();
+    std::fs::write(dir.path().join("CamHealth.c"), file(&br, "CamHealth.c")).unwrap();
+    let out = std::process::Command::new(&cc)
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+            "-fsyntax-only",
+            "-I.",
+        ])
+        .arg("CamHealth.c")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

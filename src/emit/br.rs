@@ -7,7 +7,7 @@
 //! blocks have a `WINDOW` of different values, so library-wide `.var` constants would collide.
 //!
 //! ANSI C library ([`emit_br_c`]): `ANSIC.lby`, the same `.typ`, a `.fun` with the instance data
-//! only, and one `<Fb>.c` per block wrapping a C body supplied by the caller (the C target).
+//! only, and `<Prefix>.c` with the C target's blocks built against the header AS generates.
 //!
 //! Real literals in declarations are written without an exponent: B&R is reported not to accept
 //! exponents there. The library (folder) name is the prefix, at most [`LIBRARY_NAME_MAX`].
@@ -80,16 +80,6 @@ struct Typ {
 #[template(path = "br/fb.st", escape = "none")]
 struct FbSt<'a> {
     comment: String,
-    name: &'a str,
-    doc: &'a str,
-    body: &'a str,
-}
-
-#[derive(Template)]
-#[template(path = "br/fb.c", escape = "none")]
-struct FbC<'a> {
-    comment: String,
-    library: &'a str,
     name: &'a str,
     doc: &'a str,
     body: &'a str,
@@ -202,25 +192,26 @@ pub fn emit_br(plan: &Plan) -> Result<Files, askama::Error> {
     Ok(files)
 }
 
-/// The ANSI C library: `ANSIC.lby`, `<Prefix>.fun`, `<Prefix>.typ`, `<Fb>.c` per function block.
-///
-/// `c_bodies` holds, for every function block by name, the C text that goes between the braces
-/// of `void <Fb>(struct <Fb>* inst) { ... }`: its own temporaries and constants as C locals,
-/// then the statements, reading and writing instance data only as `inst->Member` (the struct
-/// is the one Automation Studio generates into `<Prefix>.h` from the `.fun`, whose member order
-/// is not declaration order). The `.fun` therefore declares only instance data: inputs,
-/// outputs, in-outs (pointers in C), static and retained variables; no VAR CONSTANT or VAR_TEMP.
-/// A block missing from `c_bodies` is an error.
-pub fn emit_br_c(plan: &Plan, c_bodies: &[(String, String)]) -> Result<Files, askama::Error> {
+/// The ANSI C library: `ANSIC.lby`, the `.fun` with the instance data only (constants and
+/// temporaries are C `#define`s and locals), the IEC library's `.typ`, and `<Prefix>.c`: the C
+/// target's blocks built against the header Automation Studio generates from the `.fun`
+/// ([`crate::emit::c::emit_br_source`]).
+pub fn emit_br_c(plan: &Plan) -> Result<Files, askama::Error> {
     check_names(plan).map_err(askama::Error::custom)?;
     let lib = &plan.params.name;
     let (types, fbs) = split(plan)?;
-    let mut listed = vec![
+    let instance_data = |s: Section| !matches!(s, Section::Constant | Section::Temp);
+    let source = format!("{lib}.c");
+    let listed = vec![
         (format!("{lib}.fun"), "Exported function blocks".to_string()),
         (format!("{lib}.typ"), "Exported data types".to_string()),
+        (
+            source.clone(),
+            "Implementation of the function blocks".to_string(),
+        ),
     ];
-    let instance_data = |s: Section| !matches!(s, Section::Constant | Section::Temp);
-    let mut files = vec![
+    Ok(vec![
+        ("ANSIC.lby".into(), lby("ANSIC", &listed, Vec::new())?),
         (
             format!("{lib}.fun"),
             fun(
@@ -230,25 +221,6 @@ pub fn emit_br_c(plan: &Plan, c_bodies: &[(String, String)]) -> Result<Files, as
             )?,
         ),
         (format!("{lib}.typ"), typ(plan, &types)?),
-    ];
-    for (b, _) in &fbs {
-        let body = c_bodies
-            .iter()
-            .find(|(name, _)| *name == b.name)
-            .map(|(_, body)| body.as_str())
-            .ok_or_else(|| askama::Error::custom(format!("no C body for {}", b.name)))?;
-        let path = format!("{}.c", b.name);
-        let text = FbC {
-            comment: generated_by(plan),
-            library: lib,
-            name: &b.name,
-            doc: &b.doc,
-            body: body.trim_end_matches('\n'),
-        }
-        .render()?;
-        listed.push((path.clone(), format!("{} implementation", b.name)));
-        files.push((path, text + "\n"));
-    }
-    files.insert(0, ("ANSIC.lby".into(), lby("ANSIC", &listed, Vec::new())?));
-    Ok(files)
+        (source, crate::emit::c::emit_br_source(plan)?),
+    ])
 }

@@ -241,6 +241,10 @@ pub struct Header {
 #[template(path = "c/blocks.c", escape = "none")]
 pub struct Source {
     c: Common,
+    /// B&R ANSI C library: include the header Automation Studio generates and define the
+    /// constants here, instead of including camgen's own header.
+    br: bool,
+    defines: Vec<Define>,
     terms: Vec<Term>,
     real_max: String,
     order: String,
@@ -369,7 +373,8 @@ fn capitalise(s: &str) -> String {
     out
 }
 
-fn header(plan: &Plan) -> Header {
+/// The `#define`s of sizes, parameters, error codes and states.
+fn defines(plan: &Plan) -> Vec<Define> {
     let c = Ctx::new(plan);
     let p = &plan.params;
     let kind = p.real;
@@ -445,6 +450,13 @@ fn header(plan: &Plan) -> Header {
     ] {
         defines.push(def(name, value.to_string(), doc));
     }
+    defines
+}
+
+fn header(plan: &Plan) -> Header {
+    let c = Ctx::new(plan);
+    let p = &plan.params;
+    let kind = p.real;
     let params = [
         ("order n", p.order.to_string()),
         ("extra instruments q", p.q.to_string()),
@@ -481,13 +493,13 @@ fn header(plan: &Plan) -> Header {
         c: common(plan),
         guard: format!("{}_H", c.upper),
         params,
-        defines,
+        defines: defines(plan),
         errors,
         blocks,
     }
 }
 
-fn source(plan: &Plan) -> Source {
+fn source(plan: &Plan, br: bool) -> Source {
     let c = Ctx::new(plan);
     let kind = plan.params.real;
     let terms = plan
@@ -507,6 +519,8 @@ fn source(plan: &Plan) -> Source {
         .collect();
     Source {
         c: common(plan),
+        br,
+        defines: if br { defines(plan) } else { Vec::new() },
         terms,
         real_max: c.mac("REAL_MAX"),
         order: c.mac("ORDER"),
@@ -580,6 +594,13 @@ pub fn emit_c(plan: &Plan) -> Result<Vec<(String, String)>, askama::Error> {
     let name = &plan.params.name;
     Ok(vec![
         (format!("{name}.h"), header(plan).render()?),
-        (format!("{name}.c"), source(plan).render()?),
+        (format!("{name}.c"), source(plan, false).render()?),
     ])
+}
+
+/// The same blocks as [`emit_c`]'s `.c`, for a B&R ANSI C library: it includes the header
+/// Automation Studio generates from the library's `.fun` and `.typ` (so the instance structs are
+/// AS's, reached by member name only) and defines camgen's constants itself.
+pub fn emit_br_source(plan: &Plan) -> Result<String, askama::Error> {
+    source(plan, true).render()
 }

@@ -56,10 +56,7 @@
 
 #include <stdbool.h>
 #include <stdint.h>
-{% for d in defines %}
-/* {{ d.doc }} */
-#define {{ d.name }} {{ d.value }}
-{%- endfor %}
+{% include "c/defines.h" %}
 {% for b in blocks %}
 /* {{ b.doc }} */
 struct {{ b.name }} {

@@ -1,0 +1,4 @@
+{%- for d in defines %}
+/* {{ d.doc }} */
+#define {{ d.name }} {{ d.value }}
+{%- endfor %}
