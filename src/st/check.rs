@@ -30,6 +30,7 @@ pub fn check(unit: &ast::Unit) -> Result<Tables, Vec<Diagnostic>> {
         enum_values: HashMap::new(),
         ret_var: None,
         loop_depth: 0,
+        fold: true,
     };
     for td in &unit.types {
         let _ = c.type_decl(td);
@@ -66,6 +67,9 @@ struct Checker {
     /// Index in `vars` of a FUNCTION's return variable.
     ret_var: Option<u32>,
     loop_depth: usize,
+    /// Fold constant subexpressions and VAR CONSTANT reads (off where only literals count:
+    /// initial values and CASE labels).
+    fold: bool,
 }
 
 fn strip_parens(e: &Expr) -> &Expr {
@@ -98,6 +102,57 @@ fn int_literal_leaf(e: &Expr) -> bool {
     }
 }
 
+/// The fast form of an indexed place: one or two DINT indices, each a variable plus a constant.
+fn fast_place(p: &RPlace) -> Option<FastPlace> {
+    if p.idx.is_empty() || p.idx.len() > 2 {
+        return None;
+    }
+    let term = |t: &IndexTerm| -> Option<FastIdx> {
+        if t.ty != ElemTy::DInt {
+            return None;
+        }
+        let (var, add, orig) = match &t.src {
+            IndexSrc::Var(v) => (*v, 0, None),
+            IndexSrc::Expr(e) => {
+                let (v, c) = match e {
+                    RExpr::AddDInt(a, b, _) => match (&**a, &**b) {
+                        (RExpr::Load(v), RExpr::Const(c)) | (RExpr::Const(c), RExpr::Load(v)) => {
+                            (*v, *c as i64)
+                        }
+                        _ => return None,
+                    },
+                    RExpr::SubDInt(a, b, _) => match (&**a, &**b) {
+                        (RExpr::Load(v), RExpr::Const(c)) => (*v, -(*c as i64)),
+                        _ => return None,
+                    },
+                    _ => return None,
+                };
+                (v, c, Some(Box::new(e.clone())))
+            }
+        };
+        Some(FastIdx {
+            var,
+            add,
+            orig,
+            lo: t.lo,
+            len: t.len,
+            stride: t.stride,
+            span: t.span,
+        })
+    };
+    let a = term(&p.idx[0])?;
+    let b = match p.idx.get(1) {
+        Some(t) => Some(term(t)?),
+        None => None,
+    };
+    Some(FastPlace {
+        root: p.root,
+        off: p.off,
+        a,
+        b,
+    })
+}
+
 fn is_const(e: &RExpr) -> Option<u64> {
     if let RExpr::Const(v) = e {
         Some(*v)
@@ -116,6 +171,43 @@ impl Checker {
     }
     fn tn(&self, t: ElemTy) -> String {
         self.t.elem_name(t)
+    }
+
+    /// `e` evaluated now when it is constant (and folding is on).
+    fn folded(&self, e: RExpr) -> RExpr {
+        if self.fold
+            && let Some(v) = super::eval::fold(&e)
+        {
+            return RExpr::Const(v);
+        }
+        e
+    }
+
+    /// The value of a VAR CONSTANT of the POU being checked.
+    fn const_value(&self, id: &ast::Ident) -> Option<u64> {
+        let v = &self.vars[*self.var_map.get(&id.key())? as usize];
+        if !v.constant || v.kind != VarKind::Local || !matches!(v.ty, Ty::Elem(_)) {
+            return None;
+        }
+        match &v.init {
+            None => Some(0),
+            Some(RInit::Scalar(x)) => Some(*x),
+            Some(_) => None,
+        }
+    }
+
+    /// Would this index expression lower to a constant with folding off (a literal)?
+    fn literal_ast(&self, e: &Expr) -> bool {
+        match &strip_parens(e).kind {
+            ExprKind::Int(_) | ExprKind::Real(_) | ExprKind::Bool(_) | ExprKind::Typed { .. } => {
+                true
+            }
+            ExprKind::Name(id) => !self.var_map.contains_key(&id.key()),
+            ExprKind::Unary(UnOp::Neg, x) => {
+                matches!(strip_parens(x).kind, ExprKind::Int(_) | ExprKind::Real(_))
+            }
+            _ => false,
+        }
     }
 
     // ---- types ---------------------------------------------------------------------------
@@ -299,6 +391,13 @@ impl Checker {
 
     /// Lower an initialiser for a value of type `ty`.
     fn init(&mut self, ty: Ty, init: &Init) -> CResult<RInit> {
+        let fold = std::mem::replace(&mut self.fold, false);
+        let r = self.init_inner(ty, init);
+        self.fold = fold;
+        r
+    }
+
+    fn init_inner(&mut self, ty: Ty, init: &Init) -> CResult<RInit> {
         match (ty, init) {
             (Ty::Elem(t), Init::Expr(e)) => {
                 let (re, et) = self.expr(e, Some(t))?;
@@ -504,8 +603,20 @@ impl Checker {
             size: size as u32,
             ret,
             body: Vec::new(),
-            temps,
+            temps: temps.clone(),
+            temp_image: Vec::new(),
         });
+        let mut temp_image: Vec<(u32, Vec<u64>)> = Vec::new();
+        for &ti in &temps {
+            let v = &self.vars[ti as usize];
+            let mut buf = vec![0u64; self.t.size_of(v.ty) as usize];
+            super::eval::init_region(&self.t, &mut buf, v.ty, 0, v.init.as_ref());
+            match temp_image.last_mut() {
+                Some((off, img)) if *off + img.len() as u32 == v.off => img.extend(buf),
+                _ => temp_image.push((v.off, buf)),
+            }
+        }
+        self.t.pous[id as usize].temp_image = temp_image;
         let before = self.diags.len();
         let body = self.stmts(&pou.body);
         self.t.pous[id as usize].body = body;
@@ -551,6 +662,8 @@ impl Checker {
                         }
                         if p.place.root == Root::Frame && p.place.idx.is_empty() {
                             Ok(RStmt::StoreLocal(p.place.off, re))
+                        } else if let Some(f) = fast_place(&p.place) {
+                            Ok(RStmt::StoreFast(Box::new(f), re))
                         } else {
                             Ok(RStmt::Store(p.place, re))
                         }
@@ -695,6 +808,22 @@ impl Checker {
                 let by = if parts.len() == 3 { parts.pop() } else { None };
                 let to = parts.pop().ok_or(())?;
                 let from = parts.pop().ok_or(())?;
+                let step = match &by {
+                    None => Some(1),
+                    Some(RExpr::Const(c)) if *c != 0 => Some(*c as i64),
+                    _ => None,
+                };
+                if ty == ElemTy::DInt
+                    && let Some(step) = step
+                {
+                    return Ok(RStmt::ForDInt {
+                        var: off,
+                        from,
+                        to,
+                        step,
+                        body,
+                    });
+                }
                 Ok(RStmt::For {
                     var: off,
                     ty,
@@ -730,7 +859,10 @@ impl Checker {
     }
 
     fn case_value(&mut self, e: &Expr, st: ElemTy) -> CResult<i128> {
-        let (re, t) = self.expr(e, Some(st))?;
+        let fold = std::mem::replace(&mut self.fold, false);
+        let r = self.expr(e, Some(st));
+        self.fold = fold;
+        let (re, t) = r?;
         if t != st {
             let msg = format!(
                 "CASE label of type {} does not match the selector type {}",
@@ -888,7 +1020,13 @@ impl Checker {
                         return self.fail("E012", msg, ie.span);
                     }
                     let (lo, len) = def.dims[k];
-                    if let Some(v) = is_const(&re) {
+                    let in_bounds = |v: u64| {
+                        let i = decode_int(t, v);
+                        i >= lo as i128 && i < lo as i128 + len as i128
+                    };
+                    if let Some(v) = is_const(&re)
+                        && (self.literal_ast(ie) || in_bounds(v))
+                    {
                         let i = decode_int(t, v);
                         if i < lo as i128 || i >= lo as i128 + len as i128 {
                             let msg = format!(
@@ -1121,13 +1259,21 @@ impl Checker {
                     return self.fail("E012", msg, e.span);
                 };
                 if p.place.root == Root::Frame && p.place.idx.is_empty() {
+                    if self.fold
+                        && let ExprKind::Name(id) = &e.kind
+                        && let Some(v) = self.const_value(id)
+                    {
+                        return Ok((RExpr::Const(v), t));
+                    }
                     Ok((RExpr::Load(p.place.off), t))
+                } else if let Some(f) = fast_place(&p.place) {
+                    Ok((RExpr::LoadFast(Box::new(f)), t))
                 } else {
                     Ok((RExpr::LoadPlace(Box::new(p.place)), t))
                 }
             }
             ExprKind::Call(callee, args) => match self.call(callee, args, hint, false, e.span)? {
-                CallKind::Value(re, t) => Ok((re, t)),
+                CallKind::Value(re, t) => Ok((self.folded(re), t)),
                 CallKind::Stmt(_) => self.fail(
                     "E017",
                     "a function block call is a statement, not an expression",
@@ -1143,9 +1289,11 @@ impl Checker {
                 }
                 let (re, t) = self.expr(x, hint)?;
                 match t {
-                    ElemTy::Real => Ok((RExpr::NegF32(Box::new(re)), t)),
-                    ElemTy::LReal => Ok((RExpr::NegF64(Box::new(re)), t)),
-                    t if t.is_signed() => Ok((RExpr::NegInt(t, Box::new(re), e.span), t)),
+                    ElemTy::Real => Ok((self.folded(RExpr::NegF32(Box::new(re))), t)),
+                    ElemTy::LReal => Ok((self.folded(RExpr::NegF64(Box::new(re))), t)),
+                    t if t.is_signed() => {
+                        Ok((self.folded(RExpr::NegInt(t, Box::new(re), e.span)), t))
+                    }
                     t => {
                         let msg = format!("unary `-` is not defined for {}", self.tn(t));
                         self.fail("E014", msg, e.span)
@@ -1155,7 +1303,7 @@ impl Checker {
             ExprKind::Unary(UnOp::Not, x) => {
                 let (re, t) = self.expr(x, hint)?;
                 if t == ElemTy::Bool || t.is_bits() {
-                    Ok((RExpr::Not(t, Box::new(re)), t))
+                    Ok((self.folded(RExpr::Not(t, Box::new(re))), t))
                 } else {
                     let msg = format!(
                         "NOT needs BOOL or a bit string (BYTE, WORD, DWORD), found {}",
@@ -1221,7 +1369,13 @@ impl Checker {
                 BinOp::Le => COp::Le,
                 _ => COp::Ge,
             };
-            return Ok((RExpr::Cmp(cop, k, a, b), ElemTy::Bool));
+            let e = match t {
+                ElemTy::Real => RExpr::CmpF32(cop, a, b),
+                ElemTy::LReal => RExpr::CmpF64(cop, a, b),
+                t if t.is_integral() && t != ElemTy::ULInt => RExpr::CmpI64(cop, a, b),
+                _ => RExpr::Cmp(cop, k, a, b),
+            };
+            return Ok((self.folded(e), ElemTy::Bool));
         }
         match op {
             BinOp::And | BinOp::Or | BinOp::Xor => {
@@ -1233,27 +1387,36 @@ impl Checker {
                     BinOp::Or => RExpr::Or(a, b),
                     _ => RExpr::Xor(a, b),
                 };
-                Ok((e, t))
+                Ok((self.folded(e), t))
             }
             BinOp::Mod => {
                 if !t.is_int() {
                     return bad(self, "integer operands");
                 }
-                Ok((RExpr::BinInt(IOp::Mod, t, a, b, span), t))
+                Ok((self.folded(RExpr::BinInt(IOp::Mod, t, a, b, span)), t))
             }
             _ => {
-                let (fop, iop) = match op {
-                    BinOp::Add => (FOp::Add, IOp::Add),
-                    BinOp::Sub => (FOp::Sub, IOp::Sub),
-                    BinOp::Mul => (FOp::Mul, IOp::Mul),
-                    _ => (FOp::Div, IOp::Div),
+                let iop = match op {
+                    BinOp::Add => IOp::Add,
+                    BinOp::Sub => IOp::Sub,
+                    BinOp::Mul => IOp::Mul,
+                    _ => IOp::Div,
                 };
-                match t {
-                    ElemTy::Real => Ok((RExpr::BinF32(fop, a, b), t)),
-                    ElemTy::LReal => Ok((RExpr::BinF64(fop, a, b), t)),
-                    t if t.is_int() => Ok((RExpr::BinInt(iop, t, a, b, span), t)),
-                    _ => bad(self, "numeric operands"),
-                }
+                let e = match (t, iop) {
+                    (ElemTy::Real, IOp::Add) => RExpr::AddF32(a, b),
+                    (ElemTy::Real, IOp::Sub) => RExpr::SubF32(a, b),
+                    (ElemTy::Real, IOp::Mul) => RExpr::MulF32(a, b),
+                    (ElemTy::Real, _) => RExpr::DivF32(a, b),
+                    (ElemTy::LReal, IOp::Add) => RExpr::AddF64(a, b),
+                    (ElemTy::LReal, IOp::Sub) => RExpr::SubF64(a, b),
+                    (ElemTy::LReal, IOp::Mul) => RExpr::MulF64(a, b),
+                    (ElemTy::LReal, _) => RExpr::DivF64(a, b),
+                    (ElemTy::DInt, IOp::Add) => RExpr::AddDInt(a, b, span),
+                    (ElemTy::DInt, IOp::Sub) => RExpr::SubDInt(a, b, span),
+                    (t, iop) if t.is_int() => RExpr::BinInt(iop, t, a, b, span),
+                    _ => return bad(self, "numeric operands"),
+                };
+                Ok((self.folded(e), t))
             }
         }
     }

@@ -253,13 +253,106 @@ fn apply_init(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32, init: &RInit) {
 
 pub(crate) struct Exec<'a> {
     pub t: &'a Tables,
-    pub mem: &'a mut Vec<u64>,
+    pub mem: &'a mut [u64],
     pub stack: &'a mut Vec<u64>,
     pub fn_base: &'a [u32],
     pub fn_image: &'a [Vec<u64>],
 }
 
+#[cold]
+#[inline(never)]
+fn bounds_trap<T>(i: i64, lo: i64, len: u32, span: Span) -> R<T> {
+    trap(
+        "E102",
+        format!(
+            "array index {i} is out of bounds {}..{}",
+            lo,
+            lo + len as i64 - 1
+        ),
+        span,
+    )
+}
+
+/// Evaluate a constant subexpression at check time: `Some` when every operand is a constant and
+/// the operation does not trap (a trapping one is left to trap at run time, at its location).
+pub(crate) fn fold(e: &RExpr) -> Option<u64> {
+    let c = |x: &RExpr| matches!(x, RExpr::Const(_));
+    let pure = match e {
+        RExpr::AddF64(a, b)
+        | RExpr::SubF64(a, b)
+        | RExpr::MulF64(a, b)
+        | RExpr::DivF64(a, b)
+        | RExpr::AddF32(a, b)
+        | RExpr::SubF32(a, b)
+        | RExpr::MulF32(a, b)
+        | RExpr::DivF32(a, b)
+        | RExpr::AddDInt(a, b, _)
+        | RExpr::SubDInt(a, b, _)
+        | RExpr::BinInt(_, _, a, b, _)
+        | RExpr::Cmp(_, _, a, b)
+        | RExpr::CmpF64(_, a, b)
+        | RExpr::CmpF32(_, a, b)
+        | RExpr::CmpI64(_, a, b)
+        | RExpr::And(a, b)
+        | RExpr::Or(a, b)
+        | RExpr::Xor(a, b) => c(a) && c(b),
+        RExpr::NegF64(a)
+        | RExpr::NegF32(a)
+        | RExpr::NegInt(_, a, _)
+        | RExpr::Not(_, a)
+        | RExpr::Conv(_, _, a, _) => c(a),
+        RExpr::Std(_, args, _) => args.iter().all(c),
+        _ => false,
+    };
+    if !pure {
+        return None;
+    }
+    let t = Tables::default();
+    let mut stack = Vec::new();
+    let mut ex = Exec {
+        t: &t,
+        mem: &mut [],
+        stack: &mut stack,
+        fn_base: &[],
+        fn_image: &[],
+    };
+    ex.eval(e, 0).ok()
+}
+
 impl Exec<'_> {
+    #[inline(always)]
+    fn fast_index(&mut self, ix: &FastIdx, base: u32) -> R<u32> {
+        let mut i = self.mem[(base + ix.var) as usize] as i64;
+        if ix.add != 0 {
+            i += ix.add;
+            if i as i32 as i64 != i {
+                // Let the expression as written report its overflow.
+                if let Some(e) = &ix.orig {
+                    self.eval(e, base)?;
+                }
+                return overflow(ElemTy::DInt, format!("{i}"), ix.span);
+            }
+        }
+        let k = i.wrapping_sub(ix.lo);
+        if k as u64 >= ix.len as u64 {
+            return bounds_trap(i, ix.lo, ix.len, ix.span);
+        }
+        Ok(k as u32 * ix.stride)
+    }
+
+    #[inline(always)]
+    fn fast_addr(&mut self, p: &FastPlace, base: u32) -> R<usize> {
+        let mut a = match p.root {
+            Root::Frame => base,
+            Root::Deref(off) => self.mem[(base + off) as usize] as u32,
+        } + p.off;
+        a += self.fast_index(&p.a, base)?;
+        if let Some(b) = &p.b {
+            a += self.fast_index(b, base)?;
+        }
+        Ok(a as usize)
+    }
+
     fn addr(&mut self, p: &RPlace, base: u32) -> R<u32> {
         let mut a = match p.root {
             Root::Frame => base,
@@ -279,76 +372,139 @@ impl Exec<'_> {
             };
             let k = i.wrapping_sub(term.lo);
             if i < term.lo || k >= term.len as i64 {
-                return trap(
-                    "E102",
-                    format!(
-                        "array index {i} is out of bounds {}..{}",
-                        term.lo,
-                        term.lo + term.len as i64 - 1
-                    ),
-                    term.span,
-                );
+                return bounds_trap(i, term.lo, term.len, term.span);
             }
             a += k as u32 * term.stride;
         }
         Ok(a)
     }
 
+    /// Evaluate with the leaves (constants, frame slots, fast array elements) inline.
+    #[inline(always)]
+    fn ev(&mut self, e: &RExpr, base: u32) -> R<u64> {
+        match e {
+            RExpr::Const(v) => Ok(*v),
+            RExpr::Load(off) => Ok(self.mem[(base + off) as usize]),
+            RExpr::LoadFast(p) => {
+                let a = self.fast_addr(p, base)?;
+                Ok(self.mem[a])
+            }
+            e => self.eval(e, base),
+        }
+    }
+
+    #[inline(always)]
+    fn f64s(&mut self, a: &RExpr, b: &RExpr, base: u32) -> R<(f64, f64)> {
+        let x = f64v(self.ev(a, base)?);
+        let y = f64v(self.ev(b, base)?);
+        Ok((x, y))
+    }
+
+    #[inline(always)]
+    fn f32s(&mut self, a: &RExpr, b: &RExpr, base: u32) -> R<(f32, f32)> {
+        let x = f32v(self.ev(a, base)?);
+        let y = f32v(self.ev(b, base)?);
+        Ok((x, y))
+    }
+
     pub fn eval(&mut self, e: &RExpr, base: u32) -> R<u64> {
         Ok(match e {
             RExpr::Const(v) => *v,
             RExpr::Load(off) => self.mem[(base + off) as usize],
+            RExpr::LoadFast(p) => {
+                let a = self.fast_addr(p, base)?;
+                self.mem[a]
+            }
             RExpr::LoadPlace(p) => {
                 let a = self.addr(p, base)?;
                 self.mem[a as usize]
             }
-            RExpr::BinF64(op, a, b) => {
-                let x = f64v(self.eval(a, base)?);
-                let y = f64v(self.eval(b, base)?);
-                let r = match op {
-                    FOp::Add => x + y,
-                    FOp::Sub => x - y,
-                    FOp::Mul => x * y,
-                    FOp::Div => x / y,
-                };
-                r.to_bits()
+            RExpr::AddF64(a, b) => {
+                let (x, y) = self.f64s(a, b, base)?;
+                (x + y).to_bits()
             }
-            RExpr::BinF32(op, a, b) => {
-                let x = f32v(self.eval(a, base)?);
-                let y = f32v(self.eval(b, base)?);
-                let r = match op {
-                    FOp::Add => x + y,
-                    FOp::Sub => x - y,
-                    FOp::Mul => x * y,
-                    FOp::Div => x / y,
-                };
-                f32r(r)
+            RExpr::SubF64(a, b) => {
+                let (x, y) = self.f64s(a, b, base)?;
+                (x - y).to_bits()
             }
-            RExpr::NegF64(a) => (-f64v(self.eval(a, base)?)).to_bits(),
-            RExpr::NegF32(a) => f32r(-f32v(self.eval(a, base)?)),
+            RExpr::MulF64(a, b) => {
+                let (x, y) = self.f64s(a, b, base)?;
+                (x * y).to_bits()
+            }
+            RExpr::DivF64(a, b) => {
+                let (x, y) = self.f64s(a, b, base)?;
+                (x / y).to_bits()
+            }
+            RExpr::AddF32(a, b) => {
+                let (x, y) = self.f32s(a, b, base)?;
+                f32r(x + y)
+            }
+            RExpr::SubF32(a, b) => {
+                let (x, y) = self.f32s(a, b, base)?;
+                f32r(x - y)
+            }
+            RExpr::MulF32(a, b) => {
+                let (x, y) = self.f32s(a, b, base)?;
+                f32r(x * y)
+            }
+            RExpr::DivF32(a, b) => {
+                let (x, y) = self.f32s(a, b, base)?;
+                f32r(x / y)
+            }
+            RExpr::NegF64(a) => (-f64v(self.ev(a, base)?)).to_bits(),
+            RExpr::NegF32(a) => f32r(-f32v(self.ev(a, base)?)),
+            RExpr::AddDInt(a, b, span) => {
+                let x = self.ev(a, base)?;
+                let y = self.ev(b, base)?;
+                match (x as i32).checked_add(y as i32) {
+                    Some(r) => r as i64 as u64,
+                    None => return int_bin(IOp::Add, ElemTy::DInt, x, y, *span),
+                }
+            }
+            RExpr::SubDInt(a, b, span) => {
+                let x = self.ev(a, base)?;
+                let y = self.ev(b, base)?;
+                match (x as i32).checked_sub(y as i32) {
+                    Some(r) => r as i64 as u64,
+                    None => return int_bin(IOp::Sub, ElemTy::DInt, x, y, *span),
+                }
+            }
             RExpr::BinInt(op, t, a, b, span) => {
-                let x = self.eval(a, base)?;
-                let y = self.eval(b, base)?;
+                let x = self.ev(a, base)?;
+                let y = self.ev(b, base)?;
                 int_bin(*op, *t, x, y, *span)?
             }
             RExpr::NegInt(t, a, span) => {
-                let x = decode_int(*t, self.eval(a, base)?);
+                let x = decode_int(*t, self.ev(a, base)?);
                 match encode_int(*t, -x) {
                     Some(v) => v,
                     None => return overflow(*t, format!("-({x})"), *span),
                 }
             }
+            RExpr::CmpF64(op, a, b) => {
+                let (x, y) = self.f64s(a, b, base)?;
+                cmp(*op, x, y) as u64
+            }
+            RExpr::CmpF32(op, a, b) => {
+                let (x, y) = self.f32s(a, b, base)?;
+                cmp(*op, x, y) as u64
+            }
+            RExpr::CmpI64(op, a, b) => {
+                let x = self.ev(a, base)? as i64;
+                let y = self.ev(b, base)? as i64;
+                cmp(*op, x, y) as u64
+            }
             RExpr::Cmp(op, k, a, b) => {
-                let x = self.eval(a, base)?;
-                let y = self.eval(b, base)?;
+                let x = self.ev(a, base)?;
+                let y = self.ev(b, base)?;
                 compare(*op, *k, x, y) as u64
             }
-            RExpr::And(a, b) => self.eval(a, base)? & self.eval(b, base)?,
-            RExpr::Or(a, b) => self.eval(a, base)? | self.eval(b, base)?,
-            RExpr::Xor(a, b) => self.eval(a, base)? ^ self.eval(b, base)?,
-            RExpr::Not(t, a) => !self.eval(a, base)? & mask(*t),
+            RExpr::And(a, b) => self.ev(a, base)? & self.ev(b, base)?,
+            RExpr::Or(a, b) => self.ev(a, base)? | self.ev(b, base)?,
+            RExpr::Xor(a, b) => self.ev(a, base)? ^ self.ev(b, base)?,
+            RExpr::Not(t, a) => !self.ev(a, base)? & mask(*t),
             RExpr::Conv(from, to, a, span) => {
-                let x = self.eval(a, base)?;
+                let x = self.ev(a, base)?;
                 convert(*from, *to, x, *span)?
             }
             RExpr::Std(op, args, span) => self.std(*op, args, *span, base)?,
@@ -486,9 +642,9 @@ impl Exec<'_> {
     }
 
     pub fn run_pou(&mut self, pd: &PouDef, fbase: u32) -> R<()> {
-        for &ti in &pd.temps {
-            let v = &pd.vars[ti as usize];
-            init_region(self.t, self.mem, v.ty, fbase + v.off, v.init.as_ref());
+        for (off, img) in &pd.temp_image {
+            let a = (fbase + off) as usize;
+            self.mem[a..a + img.len()].copy_from_slice(img);
         }
         self.block(&pd.body, fbase)?;
         Ok(())
@@ -507,8 +663,13 @@ impl Exec<'_> {
     fn stmt(&mut self, s: &RStmt, base: u32) -> R<Flow> {
         match s {
             RStmt::StoreLocal(off, e) => {
-                let v = self.eval(e, base)?;
+                let v = self.ev(e, base)?;
                 self.mem[(base + off) as usize] = v;
+            }
+            RStmt::StoreFast(p, e) => {
+                let v = self.ev(e, base)?;
+                let a = self.fast_addr(p, base)?;
+                self.mem[a] = v;
             }
             RStmt::Store(p, e) => {
                 let v = self.eval(e, base)?;
@@ -523,7 +684,7 @@ impl Exec<'_> {
             RStmt::Call(c) => self.call(c, base)?,
             RStmt::If { arms, els } => {
                 for (c, body) in arms {
-                    if self.eval(c, base)? != 0 {
+                    if self.ev(c, base)? != 0 {
                         return self.block(body, base);
                     }
                 }
@@ -575,8 +736,37 @@ impl Exec<'_> {
                     }
                 }
             }
+            RStmt::ForDInt {
+                var,
+                from,
+                to,
+                step,
+                body,
+            } => {
+                let start = self.ev(from, base)?;
+                let end = self.ev(to, base)? as i64;
+                let step = *step;
+                let a = (base + var) as usize;
+                self.mem[a] = start;
+                loop {
+                    let i = self.mem[a] as i64;
+                    if (step > 0 && i > end) || (step < 0 && i < end) {
+                        break;
+                    }
+                    match self.block(body, base)? {
+                        Flow::Normal => {}
+                        Flow::Exit => break,
+                        Flow::Return => return Ok(Flow::Return),
+                    }
+                    let next = self.mem[a] as i64 + step;
+                    if next as i32 as i64 != next {
+                        break;
+                    }
+                    self.mem[a] = next as u64;
+                }
+            }
             RStmt::While(c, body) => {
-                while self.eval(c, base)? != 0 {
+                while self.ev(c, base)? != 0 {
                     match self.block(body, base)? {
                         Flow::Normal => {}
                         Flow::Exit => break,

@@ -209,14 +209,9 @@ pub struct PouDef {
     pub body: Vec<RStmt>,
     /// Indices into `vars` of the VAR_TEMP variables (re-initialised on every call).
     pub temps: Vec<u32>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FOp {
-    Add,
-    Sub,
-    Mul,
-    Div,
+    /// The initial image of the VAR_TEMP variables: (frame offset, slots), contiguous runs
+    /// merged, copied in on every call.
+    pub temp_image: Vec<(u32, Vec<u64>)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -288,6 +283,31 @@ pub struct IndexTerm {
     pub span: Span,
 }
 
+/// A DINT index read from a frame variable plus a constant (`a[i]`, `a[i - 1]`, `a[K + i]`),
+/// bounds-checked against one dimension.
+#[derive(Clone, Debug)]
+pub struct FastIdx {
+    /// Frame offset of the DINT index variable.
+    pub var: u32,
+    pub add: i64,
+    /// The index expression as written, evaluated only when `var + add` does not fit DINT so
+    /// that it traps exactly as the general path would.
+    pub orig: Option<Box<RExpr>>,
+    pub lo: i64,
+    pub len: u32,
+    pub stride: u32,
+    pub span: Span,
+}
+
+/// An array element addressed by one or two [`FastIdx`] terms.
+#[derive(Clone, Debug)]
+pub struct FastPlace {
+    pub root: Root,
+    pub off: u32,
+    pub a: FastIdx,
+    pub b: Option<FastIdx>,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Root {
     /// Relative to the running frame's base.
@@ -309,8 +329,22 @@ pub enum RExpr {
     /// A frame slot without indexing.
     Load(u32),
     LoadPlace(Box<RPlace>),
-    BinF64(FOp, Box<RExpr>, Box<RExpr>),
-    BinF32(FOp, Box<RExpr>, Box<RExpr>),
+    LoadFast(Box<FastPlace>),
+    AddF64(Box<RExpr>, Box<RExpr>),
+    SubF64(Box<RExpr>, Box<RExpr>),
+    MulF64(Box<RExpr>, Box<RExpr>),
+    DivF64(Box<RExpr>, Box<RExpr>),
+    AddF32(Box<RExpr>, Box<RExpr>),
+    SubF32(Box<RExpr>, Box<RExpr>),
+    MulF32(Box<RExpr>, Box<RExpr>),
+    DivF32(Box<RExpr>, Box<RExpr>),
+    /// DINT `+` / `-` with overflow check.
+    AddDInt(Box<RExpr>, Box<RExpr>, Span),
+    SubDInt(Box<RExpr>, Box<RExpr>, Span),
+    CmpF64(COp, Box<RExpr>, Box<RExpr>),
+    CmpF32(COp, Box<RExpr>, Box<RExpr>),
+    /// Signed integers up to LINT, compared as i64.
+    CmpI64(COp, Box<RExpr>, Box<RExpr>),
     NegF64(Box<RExpr>),
     NegF32(Box<RExpr>),
     BinInt(IOp, ElemTy, Box<RExpr>, Box<RExpr>, Span),
@@ -351,6 +385,7 @@ pub enum RStmt {
     /// Store into a frame slot without indexing.
     StoreLocal(u32, RExpr),
     Store(RPlace, RExpr),
+    StoreFast(Box<FastPlace>, RExpr),
     /// Aggregate assignment.
     Copy {
         dst: RPlace,
@@ -376,6 +411,14 @@ pub enum RStmt {
         by: Option<RExpr>,
         body: Vec<RStmt>,
         span: Span,
+    },
+    /// A FOR over a DINT control variable with a constant non-zero step.
+    ForDInt {
+        var: u32,
+        from: RExpr,
+        to: RExpr,
+        step: i64,
+        body: Vec<RStmt>,
     },
     While(RExpr, Vec<RStmt>),
     Repeat(Vec<RStmt>, RExpr),

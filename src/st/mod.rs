@@ -470,7 +470,7 @@ impl<'p> Machine<'p> {
         self.stack.clear();
         let mut ex = eval::Exec {
             t,
-            mem: &mut self.mem,
+            mem: &mut self.mem[..],
             stack: &mut self.stack,
             fn_base: &self.fn_base,
             fn_image: &self.fn_image,
