@@ -153,6 +153,31 @@ fn fast_place(p: &RPlace) -> Option<FastPlace> {
     })
 }
 
+/// Fuse a real `+` or `-` with a multiplication operand into one node (still two roundings).
+fn fuse(e: RExpr) -> RExpr {
+    match e {
+        RExpr::AddF64(a, b) => match (*a, *b) {
+            (a, RExpr::MulF64(x, y)) => RExpr::AddMulF64(Box::new([a, *x, *y])),
+            (RExpr::MulF64(x, y), b) => RExpr::MulAddF64(Box::new([b, *x, *y])),
+            (a, b) => RExpr::AddF64(Box::new(a), Box::new(b)),
+        },
+        RExpr::SubF64(a, b) => match *b {
+            RExpr::MulF64(x, y) => RExpr::SubMulF64(Box::new([*a, *x, *y])),
+            b => RExpr::SubF64(a, Box::new(b)),
+        },
+        RExpr::AddF32(a, b) => match (*a, *b) {
+            (a, RExpr::MulF32(x, y)) => RExpr::AddMulF32(Box::new([a, *x, *y])),
+            (RExpr::MulF32(x, y), b) => RExpr::MulAddF32(Box::new([b, *x, *y])),
+            (a, b) => RExpr::AddF32(Box::new(a), Box::new(b)),
+        },
+        RExpr::SubF32(a, b) => match *b {
+            RExpr::MulF32(x, y) => RExpr::SubMulF32(Box::new([*a, *x, *y])),
+            b => RExpr::SubF32(a, Box::new(b)),
+        },
+        e => e,
+    }
+}
+
 fn is_const(e: &RExpr) -> Option<u64> {
     if let RExpr::Const(v) = e {
         Some(*v)
@@ -1416,7 +1441,7 @@ impl Checker {
                     (t, iop) if t.is_int() => RExpr::BinInt(iop, t, a, b, span),
                     _ => return bad(self, "numeric operands"),
                 };
-                Ok((self.folded(e), t))
+                Ok((fuse(self.folded(e)), t))
             }
         }
     }

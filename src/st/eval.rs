@@ -435,6 +435,36 @@ impl Exec<'_> {
                 let (x, y) = self.f64s(a, b, base)?;
                 (x / y).to_bits()
             }
+            RExpr::AddMulF64(v) => {
+                let x = f64v(self.ev(&v[0], base)?);
+                let (b, c) = self.f64s(&v[1], &v[2], base)?;
+                (x + b * c).to_bits()
+            }
+            RExpr::SubMulF64(v) => {
+                let x = f64v(self.ev(&v[0], base)?);
+                let (b, c) = self.f64s(&v[1], &v[2], base)?;
+                (x - b * c).to_bits()
+            }
+            RExpr::MulAddF64(v) => {
+                let (b, c) = self.f64s(&v[1], &v[2], base)?;
+                let m = b * c;
+                (m + f64v(self.ev(&v[0], base)?)).to_bits()
+            }
+            RExpr::AddMulF32(v) => {
+                let x = f32v(self.ev(&v[0], base)?);
+                let (b, c) = self.f32s(&v[1], &v[2], base)?;
+                f32r(x + b * c)
+            }
+            RExpr::SubMulF32(v) => {
+                let x = f32v(self.ev(&v[0], base)?);
+                let (b, c) = self.f32s(&v[1], &v[2], base)?;
+                f32r(x - b * c)
+            }
+            RExpr::MulAddF32(v) => {
+                let (b, c) = self.f32s(&v[1], &v[2], base)?;
+                let m = b * c;
+                f32r(m + f32v(self.ev(&v[0], base)?))
+            }
             RExpr::AddF32(a, b) => {
                 let (x, y) = self.f32s(a, b, base)?;
                 f32r(x + y)
@@ -469,18 +499,6 @@ impl Exec<'_> {
                     None => return int_bin(IOp::Sub, ElemTy::DInt, x, y, *span),
                 }
             }
-            RExpr::BinInt(op, t, a, b, span) => {
-                let x = self.ev(a, base)?;
-                let y = self.ev(b, base)?;
-                int_bin(*op, *t, x, y, *span)?
-            }
-            RExpr::NegInt(t, a, span) => {
-                let x = decode_int(*t, self.ev(a, base)?);
-                match encode_int(*t, -x) {
-                    Some(v) => v,
-                    None => return overflow(*t, format!("-({x})"), *span),
-                }
-            }
             RExpr::CmpF64(op, a, b) => {
                 let (x, y) = self.f64s(a, b, base)?;
                 cmp(*op, x, y) as u64
@@ -494,21 +512,48 @@ impl Exec<'_> {
                 let y = self.ev(b, base)? as i64;
                 cmp(*op, x, y) as u64
             }
+            RExpr::And(a, b) => self.ev(a, base)? & self.ev(b, base)?,
+            RExpr::Or(a, b) => self.ev(a, base)? | self.ev(b, base)?,
+            RExpr::Xor(a, b) => self.ev(a, base)? ^ self.ev(b, base)?,
+            RExpr::Not(t, a) => !self.ev(a, base)? & mask(*t),
+            e => self.eval_rare(e, base)?,
+        })
+    }
+
+    /// The less frequent expressions, out of line to keep [`Self::eval`] small.
+    #[inline(never)]
+    fn eval_rare(&mut self, e: &RExpr, base: u32) -> R<u64> {
+        Ok(match e {
+            RExpr::BinInt(op, t, a, b, span) => {
+                let x = self.ev(a, base)?;
+                let y = self.ev(b, base)?;
+                int_bin(*op, *t, x, y, *span)?
+            }
+            RExpr::NegInt(t, a, span) => {
+                let x = decode_int(*t, self.ev(a, base)?);
+                match encode_int(*t, -x) {
+                    Some(v) => v,
+                    None => return overflow(*t, format!("-({x})"), *span),
+                }
+            }
             RExpr::Cmp(op, k, a, b) => {
                 let x = self.ev(a, base)?;
                 let y = self.ev(b, base)?;
                 compare(*op, *k, x, y) as u64
             }
-            RExpr::And(a, b) => self.ev(a, base)? & self.ev(b, base)?,
-            RExpr::Or(a, b) => self.ev(a, base)? | self.ev(b, base)?,
-            RExpr::Xor(a, b) => self.ev(a, base)? ^ self.ev(b, base)?,
-            RExpr::Not(t, a) => !self.ev(a, base)? & mask(*t),
             RExpr::Conv(from, to, a, span) => {
                 let x = self.ev(a, base)?;
                 convert(*from, *to, x, *span)?
             }
             RExpr::Std(op, args, span) => self.std(*op, args, *span, base)?,
             RExpr::Call(c) => self.call_value(c, base)?,
+            _ => {
+                return trap(
+                    "E199",
+                    "internal error: unexpected expression".into(),
+                    Span::default(),
+                );
+            }
         })
     }
 
@@ -650,11 +695,26 @@ impl Exec<'_> {
         Ok(())
     }
 
+    #[inline(always)]
     fn block(&mut self, ss: &[RStmt], base: u32) -> R<Flow> {
         for s in ss {
-            let f = self.stmt(s, base)?;
-            if f != Flow::Normal {
-                return Ok(f);
+            // Plain stores run here, without a call per statement.
+            match s {
+                RStmt::StoreLocal(off, e) => {
+                    let v = self.ev(e, base)?;
+                    self.mem[(base + off) as usize] = v;
+                }
+                RStmt::StoreFast(p, e) => {
+                    let v = self.ev(e, base)?;
+                    let a = self.fast_addr(p, base)?;
+                    self.mem[a] = v;
+                }
+                s => {
+                    let f = self.stmt(s, base)?;
+                    if f != Flow::Normal {
+                        return Ok(f);
+                    }
+                }
             }
         }
         Ok(Flow::Normal)

@@ -334,6 +334,14 @@ pub enum RExpr {
     SubF64(Box<RExpr>, Box<RExpr>),
     MulF64(Box<RExpr>, Box<RExpr>),
     DivF64(Box<RExpr>, Box<RExpr>),
+    /// `a + b * c` and `a - b * c`, each operation rounded (no fused multiply-add).
+    AddMulF64(Box<[RExpr; 3]>),
+    SubMulF64(Box<[RExpr; 3]>),
+    /// `b * c + a`, operands evaluated in the order b, c, a.
+    MulAddF64(Box<[RExpr; 3]>),
+    AddMulF32(Box<[RExpr; 3]>),
+    SubMulF32(Box<[RExpr; 3]>),
+    MulAddF32(Box<[RExpr; 3]>),
     AddF32(Box<RExpr>, Box<RExpr>),
     SubF32(Box<RExpr>, Box<RExpr>),
     MulF32(Box<RExpr>, Box<RExpr>),
