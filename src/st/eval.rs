@@ -25,6 +25,8 @@ pub(crate) enum Flow {
     Normal,
     Exit,
     Return,
+    /// A trap, parked in [`Exec::pending`] (keeps the statement result in one register).
+    Trap,
 }
 
 #[inline]
@@ -257,6 +259,7 @@ pub(crate) struct Exec<'a> {
     pub stack: &'a mut Vec<u64>,
     pub fn_base: &'a [u32],
     pub fn_image: &'a [Vec<u64>],
+    pub pending: Option<Box<Trap>>,
 }
 
 #[cold]
@@ -315,6 +318,7 @@ pub(crate) fn fold(e: &RExpr) -> Option<u64> {
         stack: &mut stack,
         fn_base: &[],
         fn_image: &[],
+        pending: None,
     };
     ex.eval(e, 0).ok()
 }
@@ -709,18 +713,37 @@ impl Exec<'_> {
                     let a = self.fast_addr(p, base)?;
                     self.mem[a] = v;
                 }
-                s => {
-                    let f = self.stmt(s, base)?;
-                    if f != Flow::Normal {
-                        return Ok(f);
+                s => match self.stmt(s, base) {
+                    Flow::Normal => {}
+                    Flow::Trap => {
+                        return Err(self.pending.take().unwrap_or_else(|| {
+                            Box::new(Trap {
+                                code: "E199",
+                                msg: "internal error: lost trap".into(),
+                                span: Span::default(),
+                            })
+                        }));
                     }
-                }
+                    f => return Ok(f),
+                },
             }
         }
         Ok(Flow::Normal)
     }
 
-    fn stmt(&mut self, s: &RStmt, base: u32) -> R<Flow> {
+    #[inline(never)]
+    fn stmt(&mut self, s: &RStmt, base: u32) -> Flow {
+        match self.stmt_r(s, base) {
+            Ok(f) => f,
+            Err(t) => {
+                self.pending = Some(t);
+                Flow::Trap
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn stmt_r(&mut self, s: &RStmt, base: u32) -> R<Flow> {
         match s {
             RStmt::StoreLocal(off, e) => {
                 let v = self.ev(e, base)?;
@@ -787,7 +810,7 @@ impl Exec<'_> {
                     match self.block(body, base)? {
                         Flow::Normal => {}
                         Flow::Exit => break,
-                        Flow::Return => return Ok(Flow::Return),
+                        f => return Ok(f),
                     }
                     let next = decode_int(*ty, self.mem[a]) + step;
                     match encode_int(*ty, next) {
@@ -816,7 +839,7 @@ impl Exec<'_> {
                     match self.block(body, base)? {
                         Flow::Normal => {}
                         Flow::Exit => break,
-                        Flow::Return => return Ok(Flow::Return),
+                        f => return Ok(f),
                     }
                     let next = self.mem[a] as i64 + step;
                     if next as i32 as i64 != next {
@@ -830,7 +853,7 @@ impl Exec<'_> {
                     match self.block(body, base)? {
                         Flow::Normal => {}
                         Flow::Exit => break,
-                        Flow::Return => return Ok(Flow::Return),
+                        f => return Ok(f),
                     }
                 }
             }
@@ -838,7 +861,7 @@ impl Exec<'_> {
                 match self.block(body, base)? {
                     Flow::Normal => {}
                     Flow::Exit => break,
-                    Flow::Return => return Ok(Flow::Return),
+                    f => return Ok(f),
                 }
                 if self.eval(c, base)? != 0 {
                     break;

@@ -474,6 +474,7 @@ impl<'p> Machine<'p> {
             stack: &mut self.stack,
             fn_base: &self.fn_base,
             fn_image: &self.fn_image,
+            pending: None,
         };
         ex.run_pou(pd, addr).map_err(|tr| {
             RuntimeError(
