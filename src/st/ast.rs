@@ -20,6 +20,8 @@ impl Ident {
 pub struct Unit {
     pub types: Vec<TypeDecl>,
     pub pous: Vec<Pou>,
+    /// Top-level VAR_GLOBAL blocks, each with the number of POUs declared before it.
+    pub globals: Vec<(usize, VarBlock)>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -92,6 +94,10 @@ pub enum VarKind {
     InOut,
     Local,
     Temp,
+    /// VAR_GLOBAL (top level only).
+    Global,
+    /// VAR_EXTERNAL: a reference to the VAR_GLOBAL of the same name and type.
+    External,
 }
 
 #[derive(Clone, Debug, PartialEq)]

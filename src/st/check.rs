@@ -35,8 +35,15 @@ pub fn check(unit: &ast::Unit) -> Result<Tables, Vec<Diagnostic>> {
     for td in &unit.types {
         let _ = c.type_decl(td);
     }
-    for pou in &unit.pous {
+    let mut globals = unit.globals.iter().peekable();
+    for (k, pou) in unit.pous.iter().enumerate() {
+        while let Some((_, g)) = globals.next_if(|(before, _)| *before <= k) {
+            c.global_block(g);
+        }
         let _ = c.pou(pou);
+    }
+    for (_, g) in globals {
+        c.global_block(g);
     }
     if c.diags.is_empty() {
         Ok(c.t)
@@ -488,6 +495,60 @@ impl Checker {
         }
     }
 
+    // ---- globals -------------------------------------------------------------------------
+
+    /// A top-level VAR_GLOBAL block: each variable gets its absolute slots.
+    fn global_block(&mut self, block: &ast::VarBlock) {
+        for d in &block.decls {
+            let Ok(ty) = self.resolve_type(&d.ty) else {
+                continue;
+            };
+            if let Ty::Fb(p) = ty
+                && self.t.pous[p as usize].kind == PouKind::Program
+            {
+                self.err("E019", "a PROGRAM cannot be a global variable", d.ty.span());
+                continue;
+            }
+            let init = match &d.init {
+                Some(i) => match self.init(ty, i) {
+                    Ok(v) => Some(v),
+                    Err(()) => continue,
+                },
+                None => None,
+            };
+            for n in &d.names {
+                if self
+                    .t
+                    .globals
+                    .iter()
+                    .any(|g| g.name.eq_ignore_ascii_case(&n.name))
+                {
+                    self.err(
+                        "E011",
+                        format!("global variable `{}` is declared twice", n.name),
+                        n.span,
+                    );
+                    continue;
+                }
+                let size = self.t.globals_size as u128 + self.t.size_of(ty) as u128;
+                if size > MAX_SLOTS {
+                    self.err("E018", "global variables are too large", n.span);
+                    return;
+                }
+                self.t.globals.push(VarDef {
+                    name: n.name.clone(),
+                    kind: VarKind::Global,
+                    ty,
+                    off: self.t.globals_size,
+                    init: init.clone(),
+                    constant: block.constant,
+                    retain: block.retain,
+                });
+                self.t.globals_size = size as u32;
+            }
+        }
+    }
+
     // ---- POUs ----------------------------------------------------------------------------
 
     fn pou(&mut self, pou: &ast::Pou) -> CResult<()> {
@@ -562,10 +623,15 @@ impl Checker {
                     }
                 }
                 let init = match (&d.init, block.kind) {
-                    (Some(i), VarKind::InOut) => {
+                    (Some(i), VarKind::InOut | VarKind::External) => {
+                        let what = if block.kind == VarKind::InOut {
+                            "a VAR_IN_OUT"
+                        } else {
+                            "a VAR_EXTERNAL"
+                        };
                         self.err(
                             "E019",
-                            "a VAR_IN_OUT cannot have an initial value",
+                            format!("{what} cannot have an initial value"),
                             i.span(),
                         );
                         ok = false;
@@ -592,6 +658,50 @@ impl Checker {
                         continue;
                     }
                     let idx = self.vars.len() as u32;
+                    if block.kind == VarKind::External {
+                        // No frame slot: it names the global of the same name and type.
+                        let Some(g) = self
+                            .t
+                            .globals
+                            .iter()
+                            .find(|g| g.name.eq_ignore_ascii_case(&n.name))
+                        else {
+                            self.err(
+                                "E010",
+                                format!(
+                                    "VAR_EXTERNAL `{}` has no VAR_GLOBAL of that name (globals must be declared before use)",
+                                    n.name
+                                ),
+                                n.span,
+                            );
+                            ok = false;
+                            continue;
+                        };
+                        if g.ty != ty {
+                            let msg = format!(
+                                "VAR_EXTERNAL `{}` is declared {}, the VAR_GLOBAL is {}",
+                                n.name,
+                                self.t.ty_name(ty),
+                                self.t.ty_name(g.ty)
+                            );
+                            self.err("E012", msg, d.ty.span());
+                            ok = false;
+                            continue;
+                        }
+                        let constant = block.constant || g.constant;
+                        let off = g.off;
+                        self.vars.push(VarDef {
+                            name: n.name.clone(),
+                            kind: VarKind::External,
+                            ty,
+                            off,
+                            init: None,
+                            constant,
+                            retain: false,
+                        });
+                        self.var_map.insert(k, idx);
+                        continue;
+                    }
                     if block.kind == VarKind::Temp {
                         temps.push(idx);
                     }
@@ -810,7 +920,13 @@ impl Checker {
                 let v = &self.vars[vi as usize];
                 let (off, vty) = (v.off, v.ty);
                 let ty = match vty {
-                    Ty::Elem(t) if t.is_int() && v.kind != VarKind::InOut && !v.constant => t,
+                    Ty::Elem(t)
+                        if t.is_int()
+                            && !matches!(v.kind, VarKind::InOut | VarKind::External)
+                            && !v.constant =>
+                    {
+                        t
+                    }
                     _ => {
                         return self.fail(
                             "E012",
@@ -940,6 +1056,8 @@ impl Checker {
                 };
                 let (root, off) = if v.kind == VarKind::InOut {
                     (Root::Deref(v.off), 0)
+                } else if v.kind == VarKind::External {
+                    (Root::Global, v.off)
                 } else {
                     (Root::Frame, v.off)
                 };
@@ -995,6 +1113,7 @@ impl Checker {
                             kind => {
                                 let what = match kind {
                                     VarKind::InOut => "a VAR_IN_OUT",
+                                    VarKind::External => "a VAR_EXTERNAL",
                                     VarKind::Temp => "a VAR_TEMP",
                                     _ => "a local variable",
                                 };

@@ -216,7 +216,10 @@ fn apply_defaults(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32) {
         }
         Ty::Fb(p) => {
             for v in &t.pous[p as usize].vars {
-                if v.kind == super::ast::VarKind::InOut {
+                if matches!(
+                    v.kind,
+                    super::ast::VarKind::InOut | super::ast::VarKind::External
+                ) {
                     continue;
                 }
                 apply_defaults(t, mem, v.ty, addr + v.off);
@@ -349,6 +352,7 @@ impl Exec<'_> {
         let mut a = match p.root {
             Root::Frame => base,
             Root::Deref(off) => self.mem[(base + off) as usize] as u32,
+            Root::Global => 0,
         } + p.off;
         a += self.fast_index(&p.a, base)?;
         if let Some(b) = &p.b {
@@ -361,6 +365,7 @@ impl Exec<'_> {
         let mut a = match p.root {
             Root::Frame => base,
             Root::Deref(off) => self.mem[(base + off) as usize] as u32,
+            Root::Global => 0,
         } + p.off;
         for term in &p.idx {
             let raw = match &term.src {

@@ -314,6 +314,8 @@ pub enum Root {
     Frame,
     /// Through the VAR_IN_OUT pointer stored at this frame offset.
     Deref(u32),
+    /// Absolute: a VAR_GLOBAL (globals sit at the start of a machine's memory).
+    Global,
 }
 
 #[derive(Clone, Debug)]
@@ -447,6 +449,10 @@ pub struct Tables {
     pub funcs: std::collections::HashMap<String, u32>,
     /// Type names in declaration order, as spelled.
     pub type_order: Vec<String>,
+    /// VAR_GLOBAL variables; `off` is the absolute slot address.
+    pub globals: Vec<VarDef>,
+    /// Slots of all globals.
+    pub globals_size: u32,
 }
 
 impl Tables {

@@ -254,7 +254,13 @@ fn host_err(msg: impl Into<String>) -> Diagnostic {
 impl<'p> Machine<'p> {
     pub fn new(program: &'p Program) -> Self {
         let t = &program.tables;
-        let mut mem = Vec::new();
+        // The globals first, at absolute addresses 0..globals_size.
+        let mut mem = vec![0; t.globals_size as usize];
+        let mut vars = Vec::with_capacity(t.globals.len());
+        for g in &t.globals {
+            eval::init_region(t, &mut mem, g.ty, g.off, g.init.as_ref());
+            vars.push((g.ty, g.off));
+        }
         let mut fn_base = Vec::with_capacity(t.pous.len());
         let mut fn_image = Vec::with_capacity(t.pous.len());
         for (i, p) in t.pous.iter().enumerate() {
@@ -273,7 +279,7 @@ impl<'p> Machine<'p> {
             program,
             mem,
             stack: Vec::new(),
-            vars: Vec::new(),
+            vars,
             fn_base,
             fn_image,
         }
@@ -294,6 +300,18 @@ impl<'p> Machine<'p> {
         Ok(VarId(self.vars.len() as u32 - 1))
     }
 
+    /// A VAR_GLOBAL of the program (allocated once per machine, with its initial values), as a
+    /// host variable: reach inside it with [`Machine::path`], bind it to a VAR_IN_OUT.
+    pub fn global(&self, name: &str) -> Result<VarId, Diagnostic> {
+        self.program
+            .tables
+            .globals
+            .iter()
+            .position(|g| g.name.eq_ignore_ascii_case(name))
+            .map(|i| VarId(i as u32))
+            .ok_or_else(|| host_err(format!("no global variable `{name}`")))
+    }
+
     fn var(&self, var: VarId) -> Result<(Ty, u32), Diagnostic> {
         self.vars
             .get(var.0 as usize)
@@ -303,7 +321,8 @@ impl<'p> Machine<'p> {
 
     /// Resolve a path inside a host variable once, e.g. `"Sample"`, `"Oriv.Theta[1]"`,
     /// `"Sample[1,9999]"`; `""` is the variable itself. Every variable of an instance is
-    /// reachable (not only inputs and outputs), except VAR_IN_OUT references.
+    /// reachable (not only inputs and outputs), except VAR_IN_OUT references; a VAR_EXTERNAL
+    /// leads to its global.
     pub fn path(&self, var: VarId, path: &str) -> Result<Slot, Diagnostic> {
         let t = &self.program.tables;
         let (mut ty, mut addr) = self.var(var)?;
@@ -380,10 +399,14 @@ impl<'p> Machine<'p> {
                         .iter()
                         .find(|v| v.name.eq_ignore_ascii_case(name))
                         .ok_or_else(|| bad(format!("no variable `{name}`")))?;
-                    if v.kind == ast::VarKind::InOut {
-                        return Err(bad(format!("`{name}` is a VAR_IN_OUT reference")));
+                    match v.kind {
+                        ast::VarKind::InOut => {
+                            return Err(bad(format!("`{name}` is a VAR_IN_OUT reference")));
+                        }
+                        // The global itself, at its absolute address.
+                        ast::VarKind::External => addr = v.off,
+                        _ => addr += v.off,
                     }
-                    addr += v.off;
                     ty = v.ty;
                 }
                 _ => return Err(bad(format!("`{name}`: not a STRUCT or instance"))),
@@ -485,7 +508,7 @@ impl<'p> Machine<'p> {
 
     /// Every elementary value inside a host variable, flattened in declaration order with full
     /// paths (`"Oriv.P[0,1]"`, `"Diff.Tau[3]"`), including nested instances' variables.
-    /// VAR_IN_OUT references and VAR_TEMP scratch are left out.
+    /// VAR_IN_OUT references, VAR_EXTERNAL references and VAR_TEMP scratch are left out.
     pub fn dump(&self, var: VarId) -> Vec<(String, Value)> {
         let mut out = Vec::new();
         if let Ok((ty, addr)) = self.var(var) {
@@ -512,7 +535,10 @@ impl<'p> Machine<'p> {
             }
             Ty::Fb(p) => {
                 for v in &t.pous[p as usize].vars {
-                    if matches!(v.kind, ast::VarKind::InOut | ast::VarKind::Temp) {
+                    if matches!(
+                        v.kind,
+                        ast::VarKind::InOut | ast::VarKind::Temp | ast::VarKind::External
+                    ) {
                         continue;
                     }
                     self.dump_into(v.ty, addr + v.off, join(&v.name), out);

@@ -6,13 +6,13 @@
 //! later recursive passes over the tree are bounded too.
 //!
 //! ```text
-//! unit       := { type_decls | pou } EOF
+//! unit       := { type_decls | VAR_GLOBAL { CONSTANT | RETAIN } { var_decl } END_VAR | pou } EOF
 //! type_decls := TYPE { ident ':' type_body [';'] } END_TYPE
 //! type_body  := STRUCT { var_decl } END_STRUCT | '(' ident { ',' ident } ')' | type_ref
 //! pou        := FUNCTION_BLOCK ident { var_block } stmts END_FUNCTION_BLOCK
 //!             | FUNCTION ident ':' type_ref { var_block } stmts END_FUNCTION
 //!             | PROGRAM ident { var_block } stmts END_PROGRAM
-//! var_block  := (VAR_INPUT | VAR_OUTPUT | VAR_IN_OUT | VAR | VAR_TEMP)
+//! var_block  := (VAR_INPUT | VAR_OUTPUT | VAR_IN_OUT | VAR | VAR_TEMP | VAR_EXTERNAL)
 //!               { CONSTANT | RETAIN | NON_RETAIN } { var_decl } END_VAR
 //! var_decl   := ident { ',' ident } ':' type_ref [ ':=' init ] ';'
 //! type_ref   := ident | ARRAY '[' range { ',' range } ']' OF type_ref
@@ -186,8 +186,14 @@ impl Parser {
                     let pou = self.pou()?;
                     unit.pous.push(pou);
                 }
+                Tok::Kw(Kw::VarGlobal) => {
+                    let block = self.var_block(VarKind::Global)?;
+                    unit.globals.push((unit.pous.len(), block));
+                }
                 _ => {
-                    return Err(self.expected("`TYPE`, `FUNCTION_BLOCK`, `FUNCTION` or `PROGRAM`"));
+                    return Err(self.expected(
+                        "`TYPE`, `VAR_GLOBAL`, `FUNCTION_BLOCK`, `FUNCTION` or `PROGRAM`",
+                    ));
                 }
             }
         }
@@ -238,15 +244,32 @@ impl Parser {
         };
         let mut blocks = Vec::new();
         loop {
-            let bstart = self.span();
             let vk = match self.peek() {
                 Tok::Kw(Kw::VarInput) => VarKind::Input,
                 Tok::Kw(Kw::VarOutput) => VarKind::Output,
                 Tok::Kw(Kw::VarInOut) => VarKind::InOut,
                 Tok::Kw(Kw::Var) => VarKind::Local,
                 Tok::Kw(Kw::VarTemp) => VarKind::Temp,
+                Tok::Kw(Kw::VarExternal) => VarKind::External,
                 _ => break,
             };
+            blocks.push(self.var_block(vk)?);
+        }
+        let body = self.stmts()?;
+        self.expect_kw(end_kw)?;
+        Ok(Pou {
+            kind,
+            name,
+            blocks,
+            body,
+            span: start.to(self.prev_span()),
+        })
+    }
+
+    /// One `VAR_... { CONSTANT | RETAIN | NON_RETAIN } { var_decl } END_VAR` block, at its keyword.
+    fn var_block(&mut self, vk: VarKind) -> PResult<VarBlock> {
+        {
+            let bstart = self.span();
             self.bump();
             let (mut constant, mut retain) = (false, false);
             loop {
@@ -262,23 +285,14 @@ impl Parser {
             while !self.eat_kw(Kw::EndVar) {
                 decls.push(self.var_decl()?);
             }
-            blocks.push(VarBlock {
+            Ok(VarBlock {
                 kind: vk,
                 constant,
                 retain,
                 decls,
                 span: bstart.to(self.prev_span()),
-            });
+            })
         }
-        let body = self.stmts()?;
-        self.expect_kw(end_kw)?;
-        Ok(Pou {
-            kind,
-            name,
-            blocks,
-            body,
-            span: start.to(self.prev_span()),
-        })
     }
 
     // var_decl := ident { ',' ident } ':' type_ref [ ':=' init ] ';'
