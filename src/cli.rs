@@ -39,8 +39,11 @@ pub enum Command {
     Report(ReportArgs),
     /// Generate, run native and generated code on the same scenarios, compare bit for bit.
     Verify(VerifyArgs),
-    /// Run the paper's simulation (SPEC.md section 5) through the native implementation.
+    /// Run the paper's simulation (SPEC.md section 5) through the native implementation, or
+    /// write a simulated torque trace to a file (`--out`).
     Simulate(SimulateArgs),
+    /// Run the native monitor over a recorded torque trace (CSV or MATLAB .mat), as the PLC would.
+    Analyze(AnalyzeArgs),
 }
 
 /// `camgen [parameters] [-o FILE]`.
@@ -96,9 +99,10 @@ pub struct ReportArgs {
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// The paper's simulation: cam of example (1), AR(2) theta = [1.058, 0.81], n = 2, q = 2, D = 4.
-    #[arg(long, required = true)]
+    /// With --out, the paper's trace (seed --seed, default 0) is written instead.
+    #[arg(long)]
     pub paper: bool,
-    /// Run this one seed.
+    /// Run this one seed (with --out: the noise seed, default 0).
     #[arg(long, conflicts_with = "seeds", value_name = "K")]
     pub seed: Option<u64>,
     /// Run seeds 0..K and report the median [default 20].
@@ -113,6 +117,118 @@ pub struct SimulateArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Write a simulated trace to FILE.csv or FILE.mat (columns / variables torque, boundary,
+    /// ideal), atomically.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["seeds", "json", "psi"])]
+    pub out: Option<PathBuf>,
+    /// The simulated trace (with --out).
+    #[command(flatten)]
+    pub trace: TraceArgs,
+}
+
+/// The simulated trace of `simulate --out`: the paper's via-points, the paper's numbers by default.
+#[derive(Debug, Args, Default)]
+pub struct TraceArgs {
+    /// Cam segment polynomial degree [3, 5 or 7; default 5].
+    #[arg(long, value_name = "d", value_parser = clap::value_parser!(u32).range(3..=7))]
+    pub cam_degree: Option<u32>,
+    /// Inertia J in kg m^2 [default 0.0044].
+    #[arg(long, value_name = "J")]
+    pub inertia: Option<f64>,
+    /// Master speed in deg/s [default 1440].
+    #[arg(long, value_name = "DEG_S")]
+    pub speed: Option<f64>,
+    /// Sampling time in s [default 0.001].
+    #[arg(long, value_name = "S")]
+    pub ts: Option<f64>,
+    /// Number of samples [default 25000, the paper's 100 cycles].
+    #[arg(long, value_name = "N", conflicts_with = "buffers")]
+    pub samples: Option<u64>,
+    /// Number of samples as a count of buffers of --buffer samples.
+    #[arg(long, value_name = "B")]
+    pub buffers: Option<u64>,
+    /// Samples per buffer for --buffers [default 10000].
+    #[arg(long, value_name = "N", requires = "buffers")]
+    pub buffer: Option<u64>,
+    /// Healthy AR coefficients a1,a2,.. of A(z^-1) = 1 + a1 z^-1 + ... [default: the paper's poles].
+    #[arg(
+        long,
+        value_name = "A1,A2,..",
+        conflicts_with = "poles",
+        allow_hyphen_values = true
+    )]
+    pub ar: Option<String>,
+    /// Healthy AR poles radius:angle_over_pi,... (an angle of 0 or 1 is one real pole, any other a
+    /// conjugate pair) [default 0.9:0.7].
+    #[arg(long, value_name = "R:W,..", allow_hyphen_values = true)]
+    pub poles: Option<String>,
+    /// Variance of the white driving noise [default 1e-8].
+    #[arg(long, value_name = "VAR")]
+    pub noise_variance: Option<f64>,
+    /// The fault starts at this sample (0-based): the AR coefficients change.
+    #[arg(long, value_name = "SAMPLE")]
+    pub fault_at: Option<u64>,
+    /// Faulty AR poles, as --poles.
+    #[arg(
+        long,
+        value_name = "R:W,..",
+        requires = "fault_at",
+        conflicts_with = "fault_ar",
+        allow_hyphen_values = true
+    )]
+    pub fault_poles: Option<String>,
+    /// Faulty AR coefficients, as --ar.
+    #[arg(
+        long,
+        value_name = "A1,A2,..",
+        requires = "fault_at",
+        allow_hyphen_values = true
+    )]
+    pub fault_ar: Option<String>,
+}
+
+impl TraceArgs {
+    /// True when any trace option was given.
+    pub fn any(&self) -> bool {
+        self.cam_degree.is_some()
+            || self.inertia.is_some()
+            || self.speed.is_some()
+            || self.ts.is_some()
+            || self.samples.is_some()
+            || self.buffers.is_some()
+            || self.ar.is_some()
+            || self.poles.is_some()
+            || self.noise_variance.is_some()
+            || self.fault_at.is_some()
+    }
+}
+
+/// `camgen analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The trace: .csv (header row) or .mat (MATLAB level 5).
+    #[arg(value_name = "TRACE")]
+    pub trace: PathBuf,
+    /// The generation parameters the monitor runs with.
+    #[command(flatten)]
+    pub params: GenArgs,
+    /// The torque column (CSV: header name or 0-based index) or variable (.mat: name)
+    /// [default: the first numeric one other than boundary and ideal].
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub column: Option<String>,
+    /// The segment-boundary flags (0/1, 1 on the first sample of a new cam segment)
+    /// [default: the column named boundary, if any; else none].
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub boundary_column: Option<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the figures (PNG and SVG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Fit AR orders 1..=8 to the differenced trace, report AIC and a psi for its scale.
+    #[arg(long)]
+    pub suggest_order: bool,
 }
 
 /// A failure the user can act on: exit code 2 and one line on stderr.
@@ -128,7 +244,8 @@ impl From<ParamError> for UsageError {
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
-        Some(Command::Simulate(a)) => simulate::run_paper(&a),
+        Some(Command::Simulate(a)) => simulate::run(&a),
+        Some(Command::Analyze(a)) => crate::analyze::run(&a),
         Some(Command::Report(a)) => report(&a),
         Some(Command::Verify(a)) => return verify(&a),
         None => generate(&cli.generate),

@@ -5,6 +5,7 @@
 //! Data flow (see DESIGN.md): argv/config -> [`params::Params`] -> [`plan::Plan`] -> native,
 //! emitters, simulator -> verify.
 
+pub mod analyze;
 pub mod blocks;
 pub mod cli;
 pub mod cost;
@@ -20,4 +21,5 @@ pub mod sim;
 pub mod simulate;
 pub mod st;
 pub mod st_exec;
+pub mod trace;
 pub mod verify;

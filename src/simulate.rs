@@ -1,13 +1,21 @@
 //! `camgen simulate --paper`: the paper's simulation (SPEC.md section 5) through the native
-//! implementation, one model per seed from the whole 25,000-sample trace.
+//! implementation, one model per seed from the whole 25,000-sample trace; and
+//! `camgen simulate --out FILE`: a simulated trace written to CSV or `.mat` for `camgen analyze`.
 
 use std::fmt::Write;
 
-use crate::cli::{SimulateArgs, UsageError};
+use std::path::Path;
+
+use crate::cli::{SimulateArgs, TraceArgs, UsageError, write_atomic};
 use crate::identify::{identify, nrmse};
 use crate::params::{GenArgs, Params, RealKind};
 use crate::plan::Plan;
-use crate::sim::{PAPER_THETA, paper_trace};
+use crate::sim::{
+    CamProfile, Fault, PAPER_INERTIA, PAPER_MASTER_SPEED_DEG_S, PAPER_NOISE_VARIANCE,
+    PAPER_POLE_ANGLE, PAPER_POLE_RADIUS, PAPER_SAMPLES, PAPER_THETA, PAPER_TS, TraceConfig,
+    ar_from_poles, paper_config, paper_trace,
+};
+use crate::trace::{Format, trace_bytes};
 
 /// One seed's result.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -95,4 +103,191 @@ pub fn run_paper(args: &SimulateArgs) -> Result<String, UsageError> {
     }
     let _ = writeln!(out, "median nrmse over {} seed(s): {med:.6}", runs.len());
     Ok(out)
+}
+
+/// The `simulate` job: `--out` writes a trace, else `--paper` runs the paper's simulation.
+pub fn run(args: &SimulateArgs) -> Result<String, UsageError> {
+    match (&args.out, args.paper) {
+        (Some(out), _) => run_out(args, out),
+        (None, true) => {
+            if args.trace.any() {
+                return Err(UsageError(
+                    "simulate --paper: the trace options (--cam-degree, --ar, ...) need --out FILE"
+                        .into(),
+                ));
+            }
+            run_paper(args)
+        }
+        (None, false) => Err(UsageError(
+            "simulate needs --paper (the paper's simulation) or --out FILE (write a trace)".into(),
+        )),
+    }
+}
+
+/// Largest trace `simulate --out` writes (CSV of about 5 GB).
+pub const MAX_SAMPLES: u64 = 100_000_000;
+
+/// Parses `a1,a2,..`.
+pub fn parse_ar(flag: &str, text: &str) -> Result<Vec<f64>, UsageError> {
+    text.split(',')
+        .map(|p| {
+            let p = p.trim();
+            p.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| UsageError(format!("{flag}: '{p}' is not a finite number")))
+        })
+        .collect()
+}
+
+/// Parses `radius:angle_over_pi,...` into `(radius, angle_rad)` for [`ar_from_poles`]
+/// (0 and 1 map to exactly 0 and pi, a real pole).
+pub fn parse_poles(flag: &str, text: &str) -> Result<Vec<(f64, f64)>, UsageError> {
+    text.split(',')
+        .map(|p| {
+            let p = p.trim();
+            let bad = || {
+                UsageError(format!(
+                    "{flag}: '{p}' is not radius:angle_over_pi (e.g. 0.9:0.7)"
+                ))
+            };
+            let (r, w) = p.split_once(':').ok_or_else(bad)?;
+            let r: f64 = r.trim().parse().map_err(|_| bad())?;
+            let w: f64 = w.trim().parse().map_err(|_| bad())?;
+            if !(r.is_finite() && w.is_finite()) {
+                return Err(bad());
+            }
+            Ok((r, w * std::f64::consts::PI))
+        })
+        .collect()
+}
+
+fn ar_of(
+    poles_flag: &str,
+    poles: &Option<String>,
+    ar_flag: &str,
+    ar: &Option<String>,
+) -> Result<Option<Vec<f64>>, UsageError> {
+    Ok(match (poles, ar) {
+        (Some(p), _) => Some(ar_from_poles(&parse_poles(poles_flag, p)?)),
+        (None, Some(a)) => Some(parse_ar(ar_flag, a)?),
+        (None, None) => None,
+    })
+}
+
+/// The trace configuration of `simulate --out` (the paper's when `--paper`).
+pub fn trace_config(args: &SimulateArgs) -> Result<TraceConfig, UsageError> {
+    let seed = args.seed.unwrap_or(0);
+    let t: &TraceArgs = &args.trace;
+    let mut cfg = paper_config(seed);
+    if args.paper {
+        if t.any() {
+            return Err(UsageError(
+                "simulate --paper --out writes the paper's trace; leave out the trace options"
+                    .into(),
+            ));
+        }
+        return Ok(cfg);
+    }
+    if let Some(d) = t.cam_degree {
+        if !matches!(d, 3 | 5 | 7) {
+            return Err(UsageError(format!(
+                "--cam-degree: {d} is not accepted; accepted 3, 5 or 7"
+            )));
+        }
+        let via = CamProfile::paper().via_points().to_vec();
+        cfg.cam = CamProfile::new(via, d).map_err(|e| UsageError(format!("--cam-degree: {e}")))?;
+    }
+    let positive = |flag: &str, v: Option<f64>, default: f64| -> Result<f64, UsageError> {
+        let x = v.unwrap_or(default);
+        if x > 0.0 && x.is_finite() {
+            Ok(x)
+        } else {
+            Err(UsageError(format!(
+                "{flag}: {x} is out of range; accepted a finite number > 0"
+            )))
+        }
+    };
+    cfg.inertia = positive("--inertia", t.inertia, PAPER_INERTIA)?;
+    cfg.ts = positive("--ts", t.ts, PAPER_TS)?;
+    let speed = t.speed.unwrap_or(PAPER_MASTER_SPEED_DEG_S);
+    if !speed.is_finite() {
+        return Err(UsageError(format!(
+            "--speed: {speed} is out of range; accepted a finite number"
+        )));
+    }
+    cfg.master_speed_deg_s = speed;
+    let nv = t.noise_variance.unwrap_or(PAPER_NOISE_VARIANCE);
+    if !(nv >= 0.0 && nv.is_finite()) {
+        return Err(UsageError(format!(
+            "--noise-variance: {nv} is out of range; accepted a finite number >= 0"
+        )));
+    }
+    cfg.noise_variance = nv;
+    let samples = match (t.samples, t.buffers) {
+        (Some(s), _) => s,
+        (None, Some(b)) => b.saturating_mul(t.buffer.unwrap_or(10_000)),
+        (None, None) => PAPER_SAMPLES as u64,
+    };
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(UsageError(format!(
+            "--samples: {samples} is out of range; accepted 1..={MAX_SAMPLES}"
+        )));
+    }
+    cfg.samples = samples as usize;
+    cfg.ar = ar_of("--poles", &t.poles, "--ar", &t.ar)?
+        .unwrap_or_else(|| ar_from_poles(&[(PAPER_POLE_RADIUS, PAPER_POLE_ANGLE)]));
+    if let Some(start) = t.fault_at {
+        let ar = ar_of("--fault-poles", &t.fault_poles, "--fault-ar", &t.fault_ar)?.ok_or_else(
+            || {
+                UsageError(
+                    "--fault-at: give the faulty model with --fault-poles or --fault-ar".into(),
+                )
+            },
+        )?;
+        cfg.fault = Some(Fault {
+            start: start.min(usize::MAX as u64) as usize,
+            ar,
+        });
+    }
+    Ok(cfg)
+}
+
+/// `simulate --out FILE`: generates the trace and writes it atomically.
+pub fn run_out(args: &SimulateArgs, out: &Path) -> Result<String, UsageError> {
+    let ext_ok = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv") || e.eq_ignore_ascii_case("mat"));
+    if !ext_ok {
+        return Err(UsageError(format!(
+            "--out {}: the file name must end in .csv or .mat",
+            out.display()
+        )));
+    }
+    let cfg = trace_config(args)?;
+    let trace = cfg
+        .generate()
+        .map_err(|e| UsageError(format!("simulate: {e}")))?;
+    let bytes = trace_bytes(out, &trace.torque, &trace.boundary, &trace.ideal);
+    write_atomic(out, &bytes).map_err(|UsageError(m)| {
+        UsageError(
+            m.strip_prefix("-o ")
+                .map_or(m.clone(), |r| format!("--out {r}")),
+        )
+    })?;
+    let format = match Format::of(out) {
+        Format::Csv => "CSV",
+        Format::Mat => "MATLAB level-5 .mat",
+    };
+    let fault = cfg.fault.as_ref().map_or(String::new(), |f| {
+        format!(", fault from sample {} (theta {:?})", f.start, f.ar)
+    });
+    Ok(format!(
+        "wrote {} ({format}): {} samples, theta {:?}, seed {}{fault}\n",
+        out.display(),
+        trace.torque.len(),
+        cfg.ar,
+        cfg.seed
+    ))
 }
