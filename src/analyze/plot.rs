@@ -176,15 +176,18 @@ fn draw_signals<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SignalDat
         };
         let mut chart = ChartBuilder::on(panel)
             .margin(6)
+            .margin_right(24)
             .x_label_area_size(if k == s.d { 30 } else { 18 })
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..n, lo..hi)
             .map_err(e2s)?;
         chart
             .configure_mesh()
-            .x_labels(8)
-            .y_labels(4)
-            .y_label_formatter(&|v| format!("{v:.2e}"))
+            .light_line_style(WHITE)
+            .x_labels(11)
+            .y_labels(7)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.1e}"))
             .x_desc(if k == s.d { "sample" } else { "" })
             .label_style(("sans-serif", 12))
             .draw()
@@ -194,10 +197,12 @@ fn draw_signals<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SignalDat
                 .draw_series(LineSeries::new(run, STEEL.stroke_width(1)))
                 .map_err(e2s)?;
         }
+        // The ideal on top, thin, as in the paper's Fig. 2 (it hides the measured torque where
+        // the noise is too small to see).
         if let Some(id) = &ideal {
             for run in runs(&id[k]) {
                 chart
-                    .draw_series(LineSeries::new(run, ORANGE.stroke_width(2)))
+                    .draw_series(LineSeries::new(run, ORANGE.stroke_width(1)))
                     .map_err(e2s)?;
             }
         }
@@ -244,6 +249,7 @@ fn draw_models<DB: DrawingBackend>(
             .map_err(e2s)?;
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
             .x_labels(10)
             .y_labels(5)
             .y_label_formatter(&|v| format!("{v:.4}"))
@@ -323,6 +329,7 @@ fn draw_indices<DB: DrawingBackend>(
         .map_err(e2s)?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .x_labels(10)
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.3}"))
@@ -391,12 +398,13 @@ fn draw_poles<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, a: &Analysis) -
     let mut chart = ChartBuilder::on(root)
         .caption("poles of each model (x: reference)", ("sans-serif", 17))
         .margin(12)
-        .x_label_area_size(32)
-        .y_label_area_size(44)
+        .x_label_area_size(40)
+        .y_label_area_size(40)
         .build_cartesian_2d(-1.15..1.15, -1.15..1.15)
         .map_err(e2s)?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .x_labels(5)
         .y_labels(5)
         .x_desc("Re")
@@ -538,7 +546,8 @@ pub fn plot_all(
     out.extend(both(
         dir,
         "poles",
-        (640, 640),
+        // Wider than high by the caption's height, so the unit circle is round.
+        (640, 668),
         |r| draw_poles(r, a),
         |r| draw_poles(r, a),
     )?);
