@@ -89,6 +89,8 @@ struct Channels {
     names: Vec<String>,
     /// Per channel: the values, or the first cell that is not a number (line, text).
     values: Vec<Result<Vec<f64>, (usize, String)>>,
+    /// Per channel: its first value is a number (a numeric column, perhaps with a bad cell).
+    first_numeric: Vec<bool>,
     /// CSV: line numbers are meaningful (1-based, the header is line 1).
     csv: bool,
 }
@@ -118,6 +120,7 @@ impl Channels {
         let mut values: Vec<Result<Vec<f64>, (usize, String)>> =
             names.iter().map(|_| Ok(Vec::new())).collect();
         let mut rows = 0usize;
+        let mut first_numeric = vec![false; names.len()];
         for (i, line) in lines {
             let lineno = i + 1;
             let cells: Vec<&str> = line.split(sep).collect();
@@ -132,6 +135,9 @@ impl Channels {
             for (c, cell) in cells.iter().enumerate() {
                 if let Ok(v) = &mut values[c] {
                     let s = unquote(cell);
+                    if rows == 0 {
+                        first_numeric[c] = parse_number(&s).is_some();
+                    }
                     match parse_number(&s) {
                         Some(x) => v.push(x),
                         None => values[c] = Err((lineno, s)),
@@ -149,6 +155,7 @@ impl Channels {
         Ok(Channels {
             names,
             values,
+            first_numeric,
             csv: true,
         })
     }
@@ -184,6 +191,7 @@ impl Channels {
             )));
         }
         Ok(Channels {
+            first_numeric: values.iter().map(|v| v.is_ok()).collect(),
             names,
             values,
             csv: false,
@@ -268,9 +276,11 @@ impl Channels {
             Some(key) => self.find(path, "column", key)?,
             None => {
                 let noun = if self.csv { "column" } else { "variable" };
+                // The first column whose first value is a number (a bad cell further down is
+                // then reported as such).
                 let first = (0..self.names.len())
-                    .find(|&i| self.values[i].is_ok() && !aux(&self.names[i]))
-                    .or_else(|| (0..self.names.len()).find(|&i| self.values[i].is_ok()));
+                    .find(|&i| self.first_numeric[i] && !aux(&self.names[i]))
+                    .or_else(|| (0..self.names.len()).find(|&i| self.first_numeric[i]));
                 match first {
                     Some(i) => i,
                     None => {

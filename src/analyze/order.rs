@@ -4,7 +4,17 @@
 //! window spans a segment boundary left out. For every order n in 1..=8 an AR(n) model
 //! `y(t) = -a1 y(t-1) - ... - an y(t-n) + e(t)` is fitted by least squares (nalgebra) over the
 //! same set of times — those with y(t-8) .. y(t) all valid — so the AICs compare like with like:
-//! `AIC(n) = N ln(sigma_n^2) + 2 n`, `sigma_n^2` the mean squared residual.
+//! `AIC(n) = N ln(sigma_n^2) + 2 n`, `sigma_n^2` the mean squared residual (normal equations
+//! solved by nalgebra's Cholesky factorisation).
+//!
+//! A caution, shown with the table: on a differenced signal the least-squares AIC is biased towards
+//! the highest order. y = (1 - z^-1)^D / A(z^-1) w has its MA roots on the unit circle, so no
+//! finite AR model whitens it and every extra lag lowers sigma^2 (on the paper's AR(2) trace it
+//! picks 8). For comparison the table also gives, per order, the batch IV estimate of the
+//! paper's eq. 16 (the plan's q) and the AIC of its residual `v = A(z^-1) y` (= `D(z^-1) w` at
+//! the true order, variance 70 sigma_w^2 for D = 4); that residual also keeps falling with the
+//! order (the redundant coefficients are only weakly identified), so it is no reliable selector
+//! either. Read the table for the knee (where sigma^2 stops falling steeply), not only the minimum.
 //!
 //! psi: the recursion equals batch IV only when P(0) = psi I dwarfs (R^T R)^-1, which scales as
 //! 1/sigma_y^4. The default 1e10 suits the paper's simulation, so the suggestion is
@@ -33,6 +43,12 @@ pub struct OrderFit {
     pub sigma2: f64,
     /// N ln(sigma^2) + 2n.
     pub aic: f64,
+    /// Batch IV theta (paper eq. 16, the plan's q) of this order, if it could be computed.
+    pub iv_theta: Option<Vec<f64>>,
+    /// Mean squared IV residual v = A(z^-1) y (which is D(z^-1) w at the true order).
+    pub iv_sigma2: Option<f64>,
+    /// N ln(iv_sigma2) + 2n.
+    pub iv_aic: Option<f64>,
 }
 
 /// The suggestion.
@@ -48,6 +64,8 @@ pub struct OrderReport {
     pub fits: Vec<OrderFit>,
     /// The order with the lowest AIC.
     pub best_order: usize,
+    /// The order with the lowest IV AIC (for comparison; see the module documentation).
+    pub iv_best_order: Option<usize>,
     /// Variance of the differenced trace.
     pub sigma_y2: f64,
     /// Variance of the 4th difference of the paper trace (seed 0).
@@ -56,6 +74,19 @@ pub struct OrderReport {
     pub psi: f64,
     /// The unclamped value, when clamping changed it.
     pub psi_unclamped: f64,
+}
+
+/// Batch IV of order n with the plan's q and D.
+fn iv_fit(plan: &Plan, n: usize, torque: &[f64], boundary: &[bool]) -> Option<Vec<f64>> {
+    let p = GenArgs {
+        order: Some(n as i64),
+        q: Some(plan.params.q as i64),
+        diff_order: Some(plan.d as i64),
+        ..Default::default()
+    }
+    .resolve()
+    .ok()?;
+    crate::oracle::batch_iv(&Plan::new(&p), torque, boundary)
 }
 
 /// The valid differences of a trace, as (y, valid) per sample.
@@ -157,13 +188,33 @@ pub fn suggest(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Option<OrderRe
         }
         let sigma2 = rss / rows.len() as f64;
         let aic = rows.len() as f64 * sigma2.ln() + 2.0 * n as f64;
+        let iv_theta = iv_fit(plan, n, torque, boundary);
+        let iv_sigma2 = iv_theta.as_ref().map(|th| {
+            let mut rss = 0.0;
+            for &t in &rows {
+                let mut e = val(t);
+                for (j, a) in th.iter().enumerate() {
+                    e += a * val(t - 1 - j);
+                }
+                rss += e * e;
+            }
+            rss / rows.len() as f64
+        });
         fits.push(OrderFit {
             order: n,
             theta: theta.iter().copied().collect(),
             sigma2,
             aic,
+            iv_aic: iv_sigma2.map(|s2| rows.len() as f64 * s2.ln() + 2.0 * n as f64),
+            iv_theta,
+            iv_sigma2,
         });
     }
+    let iv_best_order = fits
+        .iter()
+        .filter_map(|f| f.iv_aic.filter(|a| a.is_finite()).map(|a| (f.order, a)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(o, _)| o);
     let best_order = fits
         .iter()
         .min_by(|a, b| a.aic.total_cmp(&b.aic))
@@ -176,6 +227,7 @@ pub fn suggest(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Option<OrderRe
         rows: rows.len(),
         fits,
         best_order,
+        iv_best_order,
         sigma_y2,
         sigma_paper2,
         psi,
@@ -192,23 +244,33 @@ pub fn text(r: &OrderReport) -> String {
         "order selection on the {}-th difference: {} valid differences, {} rows per fit",
         r.diff_order, r.valid_differences, r.rows
     );
-    let _ = writeln!(out, "{:>5} {:>14} {:>16}", "order", "sigma^2", "AIC");
+    let _ = writeln!(
+        out,
+        "{:>5} {:>14} {:>16} {:>14} {:>16}",
+        "order", "LS sigma^2", "LS AIC", "IV sigma^2", "IV AIC"
+    );
     for f in &r.fits {
-        let mark = if f.order == r.best_order {
-            "  <- lowest"
-        } else {
-            ""
-        };
-        let _ = writeln!(
-            out,
-            "{:>5} {:>14.6e} {:>16.1}{mark}",
-            f.order, f.sigma2, f.aic
-        );
+        let mut line = format!("{:>5} {:>14.6e} {:>16.1}", f.order, f.sigma2, f.aic);
+        match (f.iv_sigma2, f.iv_aic) {
+            (Some(s2), Some(a)) => {
+                let _ = write!(line, " {s2:>14.6e} {a:>16.1}");
+            }
+            _ => {
+                let _ = write!(line, " {:>14} {:>16}", "-", "-");
+            }
+        }
+        if f.order == r.best_order {
+            line.push_str("  <- lowest LS AIC");
+        }
+        if Some(f.order) == r.iv_best_order {
+            line.push_str("  <- lowest IV AIC");
+        }
+        let _ = writeln!(out, "{line}");
     }
     let _ = writeln!(
         out,
-        "suggested order: --order {} (lowest AIC)",
-        r.best_order
+        "suggested order: --order {} (lowest LS AIC); caution: on a differenced signal both AICs keep falling with the order (the MA part (1 - z^-1)^{} has unit roots), so look for the knee in sigma^2 too",
+        r.best_order, r.diff_order
     );
     let clamp = if r.psi != r.psi_unclamped {
         format!(" (clamped from {:e})", r.psi_unclamped)
