@@ -418,7 +418,7 @@ pub fn mat_bytes(vars: &[(&str, &[f64])]) -> Vec<u8> {
         out.extend_from_slice(&(len as u32).to_le_bytes());
     }
     fn pad8(out: &mut Vec<u8>) {
-        while out.len() % 8 != 0 {
+        while !out.len().is_multiple_of(8) {
             out.push(0);
         }
     }

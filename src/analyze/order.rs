@@ -152,7 +152,9 @@ pub fn suggest(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Option<OrderRe
             rows.push(t);
         }
     }
-    if rows.len() < 10 * MAX_ORDER || !(sigma_y2 > 0.0) {
+    if rows.len() < 10 * MAX_ORDER
+        || sigma_y2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+    {
         return None;
     }
     let val = |t: usize| y[t].expect("row windows are valid");

@@ -185,9 +185,16 @@ fn draw_signals<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &SignalDat
             .configure_mesh()
             .light_line_style(WHITE)
             .x_labels(11)
-            .y_labels(7)
+            .y_labels(5)
             .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .y_label_formatter(&|v| {
+                // A tick at zero computed as 6.9e-18 is zero.
+                if v.abs() < (hi - lo) * 1e-9 {
+                    "0".to_string()
+                } else {
+                    format!("{v:.1e}")
+                }
+            })
             .x_desc(if k == s.d { "sample" } else { "" })
             .label_style(("sans-serif", 12))
             .draw()
