@@ -8,24 +8,6 @@ use camgen::plan::{ERR_REFERENCE, ERR_SAMPLE, ERR_THRESHOLD, Plan};
 use camgen::scenario::{Record, count_values, first_mismatch, run_native_for, standard};
 use camgen::st_exec::run_st;
 
-/// A small configuration per grid point, so the whole grid runs in seconds.
-fn small(n: i64, q: i64, d: i64, real: RealKind) -> Plan {
-    Plan::new(
-        &GenArgs {
-            order: Some(n),
-            q: Some(q),
-            poly_degree: Some(d),
-            real: Some(real),
-            buffer: Some(1_000),
-            slice: Some(128),
-            ref_models: Some(3),
-            ..Default::default()
-        }
-        .resolve()
-        .unwrap(),
-    )
-}
-
 fn assert_bit_exact(plan: &Plan, buffers: usize, seed: u64) -> usize {
     let text = emit_st(plan).unwrap();
     let mut values = 0;
@@ -48,7 +30,7 @@ fn assert_bit_exact(plan: &Plan, buffers: usize, seed: u64) -> usize {
 fn grid_lreal_and_real_all_scenarios() {
     for &(n, q, d) in &common::GRID {
         for real in [RealKind::Lreal, RealKind::Real] {
-            let values = assert_bit_exact(&small(n, q, d, real), 4, 5);
+            let values = assert_bit_exact(&common::small(n, q, d, real), 4, 5);
             assert!(values > 10_000, "too little compared: {values}");
         }
     }
@@ -72,7 +54,7 @@ fn default_configuration_twenty_buffers() {
 /// The comparison can fail: a reassociated sum in the emitted text is caught.
 #[test]
 fn a_changed_operation_order_is_caught() {
-    let plan = small(2, 6, 5, RealKind::Lreal);
+    let plan = common::small(2, 6, 5, RealKind::Lreal);
     let text = emit_st(&plan).unwrap();
     let from = "Theta[i] := Theta[i] + (K0[i] * E0 + K1[i] * E1);";
     assert!(text.contains(from));
@@ -94,7 +76,7 @@ fn seen(records: &[Record], path: &str, value: u64) -> bool {
 #[test]
 fn events_scenario_covers_every_path() {
     for real in [RealKind::Lreal, RealKind::Real] {
-        let plan = small(2, 6, 5, real);
+        let plan = common::small(2, 6, 5, real);
         let sc = standard(&plan, 2, 5).unwrap().remove(2);
         assert_eq!(sc.name, "events");
         let r = run_native_for(&plan, &sc);

@@ -20,24 +20,6 @@ const SCHEMA: &str = concat!(
     "/../shared/schemas/tc6_xml_v201.xsd"
 );
 
-/// A small configuration, so that every container runs all scenarios in seconds.
-fn small(n: i64, q: i64, d: i64, real: RealKind) -> Plan {
-    Plan::new(
-        &GenArgs {
-            order: Some(n),
-            q: Some(q),
-            poly_degree: Some(d),
-            real: Some(real),
-            buffer: Some(1_000),
-            slice: Some(128),
-            ref_models: Some(3),
-            ..Default::default()
-        }
-        .resolve()
-        .unwrap(),
-    )
-}
-
 fn file<'a>(files: &'a Files, path: &str) -> &'a str {
     files
         .iter()
@@ -76,9 +58,9 @@ fn assert_bit_exact(plan: &Plan, st: &str, what: &str) -> (usize, usize) {
 
 fn round_trip_plans() -> Vec<Plan> {
     vec![
-        small(2, 6, 5, RealKind::Lreal),
-        small(2, 6, 5, RealKind::Real),
-        small(3, 4, 7, RealKind::Lreal),
+        common::small(2, 6, 5, RealKind::Lreal),
+        common::small(2, 6, 5, RealKind::Real),
+        common::small(3, 4, 7, RealKind::Lreal),
     ]
 }
 
@@ -337,7 +319,7 @@ fn twincat_declarations_and_implementations_run_bit_exact() {
 #[test]
 fn twincat_guids_depend_on_the_name_only() {
     let a = twincat::emit_twincat(&Plan::new(&Params::defaults())).unwrap();
-    let b = twincat::emit_twincat(&small(2, 6, 5, RealKind::Real)).unwrap();
+    let b = twincat::emit_twincat(&common::small(2, 6, 5, RealKind::Real)).unwrap();
     let id = |files: &Files, f: &str| {
         let root = xml::parse(file(files, f));
         root.child("POU").unwrap().attr("Id").unwrap().to_string()
@@ -717,7 +699,7 @@ fn same_parameters_same_bytes_and_plain_ascii() {
 /// order inside a container's body.
 #[test]
 fn container_checks_catch_a_broken_package() {
-    let plan = small(2, 6, 5, RealKind::Lreal);
+    let plan = common::small(2, 6, 5, RealKind::Lreal);
     let text = scl::emit_scl(&plan).unwrap().remove(0).1;
     let dropped = text.replacen("#Nrmse := SQRT", "Nrmse := SQRT", 1);
     assert_ne!(dropped, text);

@@ -4,6 +4,7 @@
 pub mod xml;
 
 use camgen::params::{GenArgs, Params, RealKind};
+use camgen::plan::Plan;
 
 /// The golden configuration grid (n, q, d) of the ST, C and vendor targets.
 pub const GRID: [(i64, i64, i64); 5] = [(2, 6, 5), (2, 2, 5), (1, 0, 3), (3, 4, 7), (4, 8, 5)];
@@ -49,5 +50,24 @@ pub fn redact_version(text: &str) -> String {
     text.replace(
         &format!("camgen {}", env!("CARGO_PKG_VERSION")),
         "camgen [VERSION]",
+    )
+}
+
+/// A small configuration (N = 1000, S = 128, R = 3), so a whole grid runs all scenarios in
+/// seconds.
+pub fn small(n: i64, q: i64, d: i64, real: RealKind) -> Plan {
+    Plan::new(
+        &GenArgs {
+            order: Some(n),
+            q: Some(q),
+            poly_degree: Some(d),
+            real: Some(real),
+            buffer: Some(1_000),
+            slice: Some(128),
+            ref_models: Some(3),
+            ..Default::default()
+        }
+        .resolve()
+        .unwrap(),
     )
 }
