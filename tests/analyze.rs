@@ -158,7 +158,8 @@ fn plots_and_order_suggestion() {
     assert_eq!(v["plots"].as_array().unwrap().len(), 8);
     let o = &v["order"];
     assert_eq!(o["fits"].as_array().unwrap().len(), 8);
-    assert_eq!(o["best_order"], 8, "{o}");
+    assert_eq!(o["best_order"], 2, "the knee of the exact model: {o}");
+    assert_eq!(o["ls_best_order"], 8, "a plain AR fit keeps improving: {o}");
     // The knee: from order 1 to 2 the residual variance drops most.
     let s2: Vec<f64> = (0..8)
         .map(|i| o["fits"][i]["sigma2"].as_f64().unwrap())

@@ -7,14 +7,17 @@
 //! `AIC(n) = N ln(sigma_n^2) + 2 n`, `sigma_n^2` the mean squared residual (normal equations
 //! solved by nalgebra's Cholesky factorisation).
 //!
-//! A caution, shown with the table: on a differenced signal the least-squares AIC is biased towards
-//! the highest order. y = (1 - z^-1)^D / A(z^-1) w has its MA roots on the unit circle, so no
-//! finite AR model whitens it and every extra lag lowers sigma^2 (on the paper's AR(2) trace it
-//! picks 8). For comparison the table also gives, per order, the batch IV estimate of the
-//! paper's eq. 16 (the plan's q) and the AIC of its residual `v = A(z^-1) y` (= `D(z^-1) w` at
-//! the true order, variance 70 sigma_w^2 for D = 4); that residual also keeps falling with the
-//! order (the redundant coefficients are only weakly identified), so it is no reliable selector
-//! either. Read the table for the knee (where sigma^2 stops falling steeply), not only the minimum.
+//! On a differenced signal that least-squares AIC is biased towards the highest order:
+//! y = (1 - z^-1)^D / A(z^-1) w has its MA roots on the unit circle, so no finite AR model
+//! whitens it and every extra lag lowers sigma^2 (on the paper's AR(2) trace it picks 8).
+//! The table therefore also fits the exact model, `A(z^-1) y = (1 - z^-1)^D w` with the MA part
+//! known: least squares after whitening by the banded covariance of `(1 - z^-1)^D w` (see
+//! [`innovation_gram`]). Its innovation variance estimates sigma_w^2 and shows a sharp knee at
+//! the true order (on the paper's AR(2) trace it falls threefold from order 1 to 2, then by about
+//! 0.1 % per order). Its AIC still creeps down past the knee, because each run of valid
+//! differences starts from data the MA part ties to the run's first innovations (the unit roots
+//! never let that start-up effect fade), so the suggestion is the knee: the lowest order whose
+//! innovation variance is within [`KNEE`] of the smallest one. Both AICs are shown.
 //!
 //! psi: the recursion equals batch IV only when P(0) = psi I dwarfs (R^T R)^-1, which scales as
 //! 1/sigma_y^4. The default 1e10 suits the paper's simulation, so the suggestion is
@@ -32,6 +35,11 @@ use crate::plan::Plan;
 /// The highest order tried.
 pub const MAX_ORDER: usize = 8;
 
+/// The knee rule: the suggested order is the lowest whose exact-model innovation variance is at
+/// most `1 + KNEE` times the smallest over 1..=8. On the paper's AR(2) trace order 2 is within
+/// 0.8 % of order 8 and order 1 is three times above it.
+pub const KNEE: f64 = 0.02;
+
 /// One order's fit.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct OrderFit {
@@ -43,12 +51,12 @@ pub struct OrderFit {
     pub sigma2: f64,
     /// N ln(sigma^2) + 2n.
     pub aic: f64,
-    /// Batch IV theta (paper eq. 16, the plan's q) of this order, if it could be computed.
-    pub iv_theta: Option<Vec<f64>>,
-    /// Mean squared IV residual v = A(z^-1) y (which is D(z^-1) w at the true order).
-    pub iv_sigma2: Option<f64>,
-    /// N ln(iv_sigma2) + 2n.
-    pub iv_aic: Option<f64>,
+    /// Maximum-likelihood theta of the exact model with the known MA part.
+    pub residual_theta: Option<Vec<f64>>,
+    /// Its innovation variance (an estimate of sigma_w^2).
+    pub residual_sigma2: Option<f64>,
+    /// Its AIC, N ln(sigma^2) + 2n over its own rows.
+    pub residual_aic: Option<f64>,
 }
 
 /// The suggestion.
@@ -58,14 +66,19 @@ pub struct OrderReport {
     pub diff_order: usize,
     /// Valid differences.
     pub valid_differences: usize,
-    /// Rows of every fit (times with 8 valid past differences).
+    /// Rows of every fit on the differences (times with 8 valid past differences).
     pub rows: usize,
+    /// Rows of every fit of the exact model.
+    pub residual_rows: usize,
     /// Every order tried.
     pub fits: Vec<OrderFit>,
-    /// The order with the lowest AIC.
+    /// The suggested order: the knee of the exact model's innovation variance (see [`KNEE`]),
+    /// else the lowest AR AIC.
     pub best_order: usize,
-    /// The order with the lowest IV AIC (for comparison; see the module documentation).
-    pub iv_best_order: Option<usize>,
+    /// The order with the lowest AIC on the differences (biased high, see the module docs).
+    pub ls_best_order: usize,
+    /// The order with the lowest AIC of the exact model.
+    pub residual_best_order: Option<usize>,
     /// Variance of the differenced trace.
     pub sigma_y2: f64,
     /// Variance of the 4th difference of the paper trace (seed 0).
@@ -76,17 +89,128 @@ pub struct OrderReport {
     pub psi_unclamped: f64,
 }
 
-/// Batch IV of order n with the plan's q and D.
-fn iv_fit(plan: &Plan, n: usize, torque: &[f64], boundary: &[bool]) -> Option<Vec<f64>> {
-    let p = GenArgs {
-        order: Some(n as i64),
-        q: Some(plan.params.q as i64),
-        diff_order: Some(plan.d as i64),
-        ..Default::default()
+/// The normal equations of `y(t)` on its lags 0..=8, `G[i][j] = sum y(t-i) y(t-j)`, over the
+/// rows where y(t-8) .. y(t) are all valid: (rows, G).
+fn lag_gram(y: &[Option<f64>]) -> (usize, DMatrix<f64>) {
+    let k = MAX_ORDER + 1;
+    let mut g = DMatrix::<f64>::zeros(k, k);
+    let mut rows = 0;
+    let mut run = 0usize;
+    for (t, v) in y.iter().enumerate() {
+        run = if v.is_some() { run + 1 } else { 0 };
+        if run > MAX_ORDER {
+            rows += 1;
+            let val = |t: usize| y[t].expect("row windows are valid");
+            for i in 0..k {
+                for j in 0..k {
+                    g[(i, j)] += val(t - i) * val(t - j);
+                }
+            }
+        }
     }
-    .resolve()
-    .ok()?;
-    crate::oracle::batch_iv(&Plan::new(&p), torque, boundary)
+    (rows, g)
+}
+
+/// The same normal equations for the exact innovations of the model `A(z^-1) y = (1 - z^-1)^D w`
+/// with its MA part known: over each run of valid differences, `v(t) = A(z^-1) y(t)` has the
+/// banded Toeplitz covariance `sigma_w^2 Sigma`, `Sigma[i][j] = sum_k c_k c_(k+|i-j|)` with the
+/// binomial coefficients c. Whitening every lag column by the Cholesky factor of Sigma (banded,
+/// half-bandwidth D) turns the exact Gaussian likelihood into least squares, so the AIC of each
+/// order is the likelihood's, not a misspecified AR's. Rows start 8 samples into each run.
+fn innovation_gram(y: &[Option<f64>], binomial: &[i64]) -> (usize, DMatrix<f64>) {
+    let k = MAX_ORDER + 1;
+    let d = binomial.len() - 1;
+    let gamma: Vec<f64> = (0..=d)
+        .map(|lag| {
+            (0..=d - lag)
+                .map(|i| (binomial[i] * binomial[i + lag]) as f64)
+                .sum()
+        })
+        .collect();
+    let mut g = DMatrix::<f64>::zeros(k, k);
+    let mut total = 0;
+    let mut t = 0;
+    while t < y.len() {
+        if y[t].is_none() {
+            t += 1;
+            continue;
+        }
+        let start = t;
+        while t < y.len() && y[t].is_some() {
+            t += 1;
+        }
+        let first = start + MAX_ORDER;
+        if t < first + 10 {
+            continue;
+        }
+        let rows = t - first;
+        let l = banded_cholesky(&gamma, rows);
+        let val = |r: usize, lag: usize| y[first + r - lag].expect("inside a valid run");
+        let mut white = DMatrix::<f64>::zeros(rows, k);
+        for lag in 0..k {
+            // Forward substitution with the banded factor: L x = column.
+            for r in 0..rows {
+                let mut acc = val(r, lag);
+                for j in r.saturating_sub(d)..r {
+                    acc -= l[(r, r - j)] * white[(j, lag)];
+                }
+                white[(r, lag)] = acc / l[(r, 0)];
+            }
+        }
+        g += white.transpose() * &white;
+        total += rows;
+    }
+    (total, g)
+}
+
+/// The Cholesky factor of the `n x n` banded Toeplitz matrix with first row `gamma` (zero beyond
+/// it), stored by rows as `l[(r, r - j)] = L[r][j]` for the `gamma.len()` diagonals.
+fn banded_cholesky(gamma: &[f64], n: usize) -> DMatrix<f64> {
+    let d = gamma.len() - 1;
+    let mut l = DMatrix::<f64>::zeros(n, d + 1);
+    for r in 0..n {
+        for j in r.saturating_sub(d)..=r {
+            let mut acc = gamma[r - j];
+            for m in r.saturating_sub(d).max(j.saturating_sub(d))..j {
+                acc -= l[(r, r - m)] * l[(j, j - m)];
+            }
+            if j == r {
+                l[(r, 0)] = acc.max(f64::MIN_POSITIVE).sqrt();
+            } else {
+                l[(r, r - j)] = acc / l[(j, 0)];
+            }
+        }
+    }
+    l
+}
+
+/// Least-squares AR(n) fits, n = 1..=8, from normal equations over lags 0..=8:
+/// [(theta, sigma^2, AIC)]. None when there are too few rows.
+fn ar_fits((rows, g): (usize, DMatrix<f64>)) -> Option<(usize, Vec<(Vec<f64>, f64, f64)>)> {
+    if rows < 10 * MAX_ORDER {
+        return None;
+    }
+    let mut fits = Vec::new();
+    for n in 1..=MAX_ORDER {
+        // Regressor -y(t-1-j): X^T X = G[1..=n, 1..=n], X^T b = -G[1..=n, 0].
+        let xtx = g.view((1, 1), (n, n)).into_owned();
+        let xtb = DVector::<f64>::from_iterator(n, (1..=n).map(|i| -g[(i, 0)]));
+        let theta = xtx.clone().cholesky()?.solve(&xtb);
+        // sum e^2 with e = y(t) + sum theta_j y(t-1-j), from G.
+        let cross: f64 = (0..n).map(|j| theta[j] * g[(0, j + 1)]).sum();
+        let rss = g[(0, 0)] + 2.0 * cross + (theta.transpose() * &xtx * &theta)[(0, 0)];
+        let sigma2 = rss.max(0.0) / rows as f64;
+        let aic = rows as f64 * sigma2.ln() + 2.0 * n as f64;
+        fits.push((theta.iter().copied().collect(), sigma2, aic));
+    }
+    Some((rows, fits))
+}
+
+/// The order of the lowest AIC.
+fn lowest(aics: impl Iterator<Item = (usize, f64)>) -> Option<usize> {
+    aics.filter(|(_, a)| a.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(n, _)| n)
 }
 
 /// The valid differences of a trace, as (y, valid) per sample.
@@ -143,93 +267,51 @@ pub fn suggest_psi(sigma_y2: f64, sigma_paper2: f64) -> (f64, f64) {
 pub fn suggest(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Option<OrderReport> {
     let y = differences(plan, torque, boundary);
     let (sigma_y2, valid) = variance(&y);
-    // Rows: times t with y(t-8) .. y(t) all valid.
-    let mut rows: Vec<usize> = Vec::new();
-    let mut run = 0usize;
-    for (t, v) in y.iter().enumerate() {
-        run = if v.is_some() { run + 1 } else { 0 };
-        if run > MAX_ORDER {
-            rows.push(t);
-        }
-    }
-    if rows.len() < 10 * MAX_ORDER
-        || sigma_y2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-    {
+    if sigma_y2.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
-    let val = |t: usize| y[t].expect("row windows are valid");
-    // Normal equations over lags 0..=8, accumulated once: G[i][j] = sum y(t-i) y(t-j).
-    let k = MAX_ORDER + 1;
-    let mut g = DMatrix::<f64>::zeros(k, k);
-    for &t in &rows {
-        for i in 0..k {
-            let yi = val(t - i);
-            for j in i..k {
-                g[(i, j)] += yi * val(t - j);
+    let (rows, ls) = ar_fits(lag_gram(&y))?;
+    let residual = ar_fits(innovation_gram(&y, &plan.binomial));
+    let fits: Vec<OrderFit> = ls
+        .into_iter()
+        .enumerate()
+        .map(|(i, (theta, sigma2, aic))| {
+            let r = residual.as_ref().map(|(_, f)| &f[i]);
+            OrderFit {
+                order: i + 1,
+                theta,
+                sigma2,
+                aic,
+                residual_theta: r.map(|f| f.0.clone()),
+                residual_sigma2: r.map(|f| f.1),
+                residual_aic: r.map(|f| f.2),
             }
-        }
-    }
-    for i in 0..k {
-        for j in 0..i {
-            g[(i, j)] = g[(j, i)];
-        }
-    }
-    let mut fits = Vec::new();
-    for n in 1..=MAX_ORDER {
-        // Regressor -y(t-1-j): X^T X = G[1..=n, 1..=n], X^T b = -G[1..=n, 0].
-        let xtx = g.view((1, 1), (n, n)).into_owned();
-        let xtb = DVector::<f64>::from_iterator(n, (1..=n).map(|i| -g[(i, 0)]));
-        let theta = xtx.cholesky()?.solve(&xtb);
-        let mut rss = 0.0;
-        for &t in &rows {
-            let mut e = val(t);
-            for j in 0..n {
-                e += theta[j] * val(t - 1 - j);
-            }
-            rss += e * e;
-        }
-        let sigma2 = rss / rows.len() as f64;
-        let aic = rows.len() as f64 * sigma2.ln() + 2.0 * n as f64;
-        let iv_theta = iv_fit(plan, n, torque, boundary);
-        let iv_sigma2 = iv_theta.as_ref().map(|th| {
-            let mut rss = 0.0;
-            for &t in &rows {
-                let mut e = val(t);
-                for (j, a) in th.iter().enumerate() {
-                    e += a * val(t - 1 - j);
-                }
-                rss += e * e;
-            }
-            rss / rows.len() as f64
-        });
-        fits.push(OrderFit {
-            order: n,
-            theta: theta.iter().copied().collect(),
-            sigma2,
-            aic,
-            iv_aic: iv_sigma2.map(|s2| rows.len() as f64 * s2.ln() + 2.0 * n as f64),
-            iv_theta,
-            iv_sigma2,
-        });
-    }
-    let iv_best_order = fits
-        .iter()
-        .filter_map(|f| f.iv_aic.filter(|a| a.is_finite()).map(|a| (f.order, a)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(o, _)| o);
-    let best_order = fits
-        .iter()
-        .min_by(|a, b| a.aic.total_cmp(&b.aic))
-        .map(|f| f.order)?;
+        })
+        .collect();
+    let ls_best_order = lowest(fits.iter().map(|f| (f.order, f.aic)))?;
+    let residual_best_order = lowest(
+        fits.iter()
+            .filter_map(|f| f.residual_aic.map(|a| (f.order, a))),
+    );
+    let knee = {
+        let s2: Vec<(usize, f64)> = fits
+            .iter()
+            .filter_map(|f| f.residual_sigma2.map(|s| (f.order, s)))
+            .collect();
+        let min = s2.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+        s2.iter().find(|x| x.1 <= (1.0 + KNEE) * min).map(|x| x.0)
+    };
     let sigma_paper2 = paper_sigma2();
     let (psi, psi_unclamped) = suggest_psi(sigma_y2, sigma_paper2);
     Some(OrderReport {
         diff_order: plan.d,
         valid_differences: valid,
-        rows: rows.len(),
+        rows,
+        residual_rows: residual.as_ref().map_or(0, |r| r.0),
         fits,
-        best_order,
-        iv_best_order,
+        best_order: knee.unwrap_or(ls_best_order),
+        ls_best_order,
+        residual_best_order,
         sigma_y2,
         sigma_paper2,
         psi,
@@ -243,37 +325,50 @@ pub fn text(r: &OrderReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "order selection on the {}-th difference: {} valid differences, {} rows per fit",
-        r.diff_order, r.valid_differences, r.rows
+        "order selection: {} valid {}-th differences; {} rows per AR fit, {} per exact-model fit",
+        r.valid_differences, r.diff_order, r.rows, r.residual_rows
     );
     let _ = writeln!(
         out,
-        "{:>5} {:>14} {:>16} {:>14} {:>16}",
-        "order", "LS sigma^2", "LS AIC", "IV sigma^2", "IV AIC"
+        "{:>5} {:>16} {:>14} {:>20} {:>14}",
+        "order", "AR sigma^2", "AR AIC", "exact sigma_w^2", "exact AIC"
     );
     for f in &r.fits {
-        let mut line = format!("{:>5} {:>14.6e} {:>16.1}", f.order, f.sigma2, f.aic);
-        match (f.iv_sigma2, f.iv_aic) {
+        let mut line = format!("{:>5} {:>16.6e} {:>14.1}", f.order, f.sigma2, f.aic);
+        match (f.residual_sigma2, f.residual_aic) {
             (Some(s2), Some(a)) => {
-                let _ = write!(line, " {s2:>14.6e} {a:>16.1}");
+                let _ = write!(line, " {s2:>20.6e} {a:>14.1}");
             }
             _ => {
-                let _ = write!(line, " {:>14} {:>16}", "-", "-");
+                let _ = write!(line, " {:>20} {:>14}", "-", "-");
             }
         }
-        if f.order == r.best_order {
-            line.push_str("  <- lowest LS AIC");
+        if f.order == r.ls_best_order {
+            line.push_str("  <- lowest AR AIC");
         }
-        if Some(f.order) == r.iv_best_order {
-            line.push_str("  <- lowest IV AIC");
+        if Some(f.order) == r.residual_best_order {
+            line.push_str("  <- lowest exact AIC");
         }
         let _ = writeln!(out, "{line}");
     }
-    let _ = writeln!(
-        out,
-        "suggested order: --order {} (lowest LS AIC); caution: on a differenced signal both AICs keep falling with the order (the MA part (1 - z^-1)^{} has unit roots), so look for the knee in sigma^2 too",
-        r.best_order, r.diff_order
-    );
+    match r.residual_best_order {
+        Some(_) => {
+            let _ = writeln!(
+                out,
+                "suggested order: --order {} (the knee: the lowest order whose sigma_w^2 of A(z^-1) y = (1 - z^-1)^{} w is within {} % of the smallest; both AICs keep falling past it because the MA part has unit roots)",
+                r.best_order,
+                r.diff_order,
+                KNEE * 100.0
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "suggested order: --order {} (lowest AR AIC on the differences; the exact model could not be fitted); caution: this AIC keeps falling with the order (the MA part (1 - z^-1)^{} has unit roots): look for the knee in sigma^2",
+                r.best_order, r.diff_order
+            );
+        }
+    }
     let clamp = if r.psi != r.psi_unclamped {
         format!(" (clamped from {:e})", r.psi_unclamped)
     } else {
