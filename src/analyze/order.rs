@@ -184,9 +184,12 @@ fn banded_cholesky(gamma: &[f64], n: usize) -> DMatrix<f64> {
     l
 }
 
+/// One least-squares fit: (theta, sigma^2, AIC).
+type ArFit = (Vec<f64>, f64, f64);
+
 /// Least-squares AR(n) fits, n = 1..=8, from normal equations over lags 0..=8:
 /// [(theta, sigma^2, AIC)]. None when there are too few rows.
-fn ar_fits((rows, g): (usize, DMatrix<f64>)) -> Option<(usize, Vec<(Vec<f64>, f64, f64)>)> {
+fn ar_fits((rows, g): (usize, DMatrix<f64>)) -> Option<(usize, Vec<ArFit>)> {
     if rows < 10 * MAX_ORDER {
         return None;
     }
