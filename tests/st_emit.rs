@@ -70,3 +70,39 @@ fn output_keeps_to_portable_st_basics() {
         assert!(text.contains("VAR RETAIN\n    RefModel"), "{name}");
     }
 }
+
+/// No dead declarations: every constant, local, retained and temporary variable of a block is
+/// used in its body (inputs and outputs are the interface).
+#[test]
+fn every_internal_declaration_is_used() {
+    use camgen::blocks::{Section, blocks};
+    for (name, params) in common::golden_configs() {
+        let plan = Plan::new(&params);
+        let bodies = camgen::emit::st::bodies(&plan).unwrap();
+        for b in blocks(&plan).iter().filter(|b| !b.is_struct) {
+            let body = &bodies.iter().find(|(n, _)| *n == b.name).unwrap().1;
+            // Comments do not count as a use.
+            let mut code = String::new();
+            let mut rest = body.as_str();
+            while let Some(open) = rest.find("(*") {
+                code.push_str(&rest[..open]);
+                rest = &rest[open + rest[open..].find("*)").unwrap() + 2..];
+            }
+            code.push_str(rest);
+            let words: std::collections::HashSet<&str> = code
+                .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                .collect();
+            for (section, v) in b.vars() {
+                if matches!(section, Section::Input | Section::Output) {
+                    continue;
+                }
+                assert!(
+                    words.contains(v.name.as_str()),
+                    "{name}: {}.{} is never used",
+                    b.name,
+                    v.name
+                );
+            }
+        }
+    }
+}
