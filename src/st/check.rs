@@ -770,7 +770,15 @@ impl Checker {
     // ---- statements ----------------------------------------------------------------------
 
     fn stmts(&mut self, ss: &[Stmt]) -> Vec<RStmt> {
-        ss.iter().filter_map(|s| self.stmt(s).ok()).collect()
+        let mut out = Vec::with_capacity(ss.len());
+        for s in ss {
+            match self.stmt(s) {
+                Ok(RStmt::Seq(v)) => out.extend(v),
+                Ok(s) => out.push(s),
+                Err(()) => {}
+            }
+        }
+        out
     }
 
     fn cond(&mut self, e: &Expr) -> CResult<RExpr> {
@@ -957,6 +965,11 @@ impl Checker {
                 if ty == ElemTy::DInt
                     && let Some(step) = step
                 {
+                    if self.fold
+                        && let Some(u) = super::unroll::unroll(off, &from, &to, step, &body)
+                    {
+                        return Ok(RStmt::Seq(u));
+                    }
                     return Ok(RStmt::ForDInt {
                         var: off,
                         from,

@@ -872,6 +872,7 @@ impl Exec<'_> {
                     break;
                 }
             },
+            RStmt::Seq(body) => return self.block(body, base),
             RStmt::Exit => return Ok(Flow::Exit),
             RStmt::Return => return Ok(Flow::Return),
         }

@@ -432,6 +432,9 @@ pub enum RStmt {
     },
     While(RExpr, Vec<RStmt>),
     Repeat(Vec<RStmt>, RExpr),
+    /// Statements run in order: an unrolled loop (flattened into the enclosing list where
+    /// the checker builds one).
+    Seq(Vec<RStmt>),
     Exit,
     Return,
 }

@@ -25,6 +25,7 @@ pub mod eval;
 pub mod ir;
 pub mod lexer;
 pub mod parser;
+mod unroll;
 
 use std::fmt;
 
