@@ -64,7 +64,78 @@ pub(crate) fn unroll(
         }
     }
     out.push(RStmt::StoreLocal(var, RExpr::Const(last as u64)));
-    Some(out)
+    Some(drop_dead_stores(out))
+}
+
+/// Drops a constant store to a frame slot that is stored again with a constant before anything
+/// could read the slot or trap (a trap leaves memory for the host to read): the per-iteration
+/// stores of control variables in straight-line arithmetic.
+fn drop_dead_stores(ss: Vec<RStmt>) -> Vec<RStmt> {
+    let mut keep = vec![true; ss.len()];
+    for (p, s) in ss.iter().enumerate() {
+        let RStmt::StoreLocal(v, RExpr::Const(_)) = s else {
+            continue;
+        };
+        for q in &ss[p + 1..] {
+            match q {
+                RStmt::StoreLocal(w, RExpr::Const(_)) if w == v => {
+                    keep[p] = false;
+                    break;
+                }
+                RStmt::StoreLocal(_, e) if !may_trap(e) && !reads(e, *v) => {}
+                _ => break,
+            }
+        }
+    }
+    ss.into_iter()
+        .zip(keep)
+        .filter_map(|(s, k)| k.then_some(s))
+        .collect()
+}
+
+/// Could evaluating `e` trap? (Real arithmetic and comparisons never do.)
+fn may_trap(e: &RExpr) -> bool {
+    let mut t = !matches!(
+        e,
+        RExpr::Const(_)
+            | RExpr::Load(_)
+            | RExpr::AddF64(..)
+            | RExpr::SubF64(..)
+            | RExpr::MulF64(..)
+            | RExpr::DivF64(..)
+            | RExpr::AddF32(..)
+            | RExpr::SubF32(..)
+            | RExpr::MulF32(..)
+            | RExpr::DivF32(..)
+            | RExpr::AddMulF64(_)
+            | RExpr::SubMulF64(_)
+            | RExpr::MulAddF64(_)
+            | RExpr::AddMulF32(_)
+            | RExpr::SubMulF32(_)
+            | RExpr::MulAddF32(_)
+            | RExpr::CmpF64(..)
+            | RExpr::CmpF32(..)
+            | RExpr::CmpI64(..)
+            | RExpr::Cmp(..)
+            | RExpr::NegF64(_)
+            | RExpr::NegF32(_)
+            | RExpr::And(..)
+            | RExpr::Or(..)
+            | RExpr::Xor(..)
+            | RExpr::Not(..)
+    );
+    if !t {
+        children(e, &mut |c| t |= may_trap(c));
+    }
+    t
+}
+
+/// Does `e` read frame slot `v`? (Only called on expressions that cannot trap, which hold no
+/// array accesses.)
+fn reads(e: &RExpr, v: u32) -> bool {
+    let mut r = matches!(e, RExpr::Load(w) if *w == v) || may_trap(e);
+    children(e, &mut |c| r |= reads(c, v));
+    r
 }
 
 fn count(ss: &[RStmt]) -> usize {
@@ -547,6 +618,10 @@ mod tests {
             "FOR i := #0 TO #3 DO n := n + 10 / (2 - i); END_FOR;",
             // Overflow of an index expression.
             "n := 2147483647; FOR i := #0 TO #1 DO n := n + i; END_FOR;",
+            // Stores of the control variable dropped around arithmetic that cannot trap.
+            "FOR i := #0 TO #3 DO x := x * 2.0; acc := x + 1.0; n := n + 10 / (2 - i); END_FOR;",
+            "FOR i := #0 TO #3 DO FOR j := #1 TO #2 DO x := x + 1.5; END_FOR; END_FOR; \
+             n := 10 / (i + j - 7);",
         ] {
             assert!(same(DECLS, body), "not unrolled: {body}");
         }
