@@ -753,7 +753,8 @@ impl Checker {
         }
         self.t.pous[id as usize].temp_image = temp_image;
         let before = self.diags.len();
-        let body = self.stmts(&pou.body);
+        let mut body = self.stmts(&pou.body);
+        super::unroll::peephole(&mut body);
         self.t.pous[id as usize].body = body;
         if self.diags.len() != before {
             return Err(());

@@ -718,6 +718,43 @@ impl Exec<'_> {
                     let a = self.fast_addr(p, base)?;
                     self.mem[a] = v;
                 }
+                RStmt::Move(d, s) => self.mem[(base + d) as usize] = self.mem[(base + s) as usize],
+                RStmt::AddMulF64(d, [a, b, c]) => {
+                    let m = &mut *self.mem;
+                    let (a, b, c) = (
+                        f64v(m[(base + a) as usize]),
+                        f64v(m[(base + b) as usize]),
+                        f64v(m[(base + c) as usize]),
+                    );
+                    m[(base + d) as usize] = (a + b * c).to_bits();
+                }
+                RStmt::SubMulF64(d, [a, b, c]) => {
+                    let m = &mut *self.mem;
+                    let (a, b, c) = (
+                        f64v(m[(base + a) as usize]),
+                        f64v(m[(base + b) as usize]),
+                        f64v(m[(base + c) as usize]),
+                    );
+                    m[(base + d) as usize] = (a - b * c).to_bits();
+                }
+                RStmt::AddMulF32(d, [a, b, c]) => {
+                    let m = &mut *self.mem;
+                    let (a, b, c) = (
+                        f32v(m[(base + a) as usize]),
+                        f32v(m[(base + b) as usize]),
+                        f32v(m[(base + c) as usize]),
+                    );
+                    m[(base + d) as usize] = f32r(a + b * c);
+                }
+                RStmt::SubMulF32(d, [a, b, c]) => {
+                    let m = &mut *self.mem;
+                    let (a, b, c) = (
+                        f32v(m[(base + a) as usize]),
+                        f32v(m[(base + b) as usize]),
+                        f32v(m[(base + c) as usize]),
+                    );
+                    m[(base + d) as usize] = f32r(a - b * c);
+                }
                 s => match self.stmt(s, base) {
                     Flow::Normal => {}
                     Flow::Trap => {
@@ -873,6 +910,12 @@ impl Exec<'_> {
                 }
             },
             RStmt::Seq(body) => return self.block(body, base),
+            // Run inline by `block`; here as the plain stores they stand for.
+            RStmt::Move(..)
+            | RStmt::AddMulF64(..)
+            | RStmt::SubMulF64(..)
+            | RStmt::AddMulF32(..)
+            | RStmt::SubMulF32(..) => return self.block(std::slice::from_ref(s), base),
             RStmt::Exit => return Ok(Flow::Exit),
             RStmt::Return => return Ok(Flow::Return),
         }

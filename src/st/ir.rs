@@ -432,6 +432,16 @@ pub enum RStmt {
     },
     While(RExpr, Vec<RStmt>),
     Repeat(Vec<RStmt>, RExpr),
+    /// Frame slot to frame slot: `dst := src` (set by [`super::unroll::peephole`], like the
+    /// three below, after every other pass).
+    Move(u32, u32),
+    /// `dst := a + b * c` over LREAL frame slots (dst, a, b, c), two roundings.
+    AddMulF64(u32, [u32; 3]),
+    /// `dst := a - b * c` over LREAL frame slots.
+    SubMulF64(u32, [u32; 3]),
+    /// The REAL forms of the two above.
+    AddMulF32(u32, [u32; 3]),
+    SubMulF32(u32, [u32; 3]),
     /// Statements run in order: an unrolled loop (flattened into the enclosing list where
     /// the checker builds one).
     Seq(Vec<RStmt>),

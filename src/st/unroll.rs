@@ -67,6 +67,51 @@ pub(crate) fn unroll(
     Some(drop_dead_stores(out))
 }
 
+/// Plain-slot statements rewritten into their one-step forms, in every statement list of a
+/// POU body: `a := b`, `d := a + b * c` and `d := a - b * c` (REAL and LREAL).
+pub(crate) fn peephole(ss: &mut [RStmt]) {
+    for s in ss {
+        match s {
+            RStmt::StoreLocal(d, e) => {
+                let d = *d;
+                let slots = |v: &[RExpr; 3]| match v {
+                    [RExpr::Load(a), RExpr::Load(b), RExpr::Load(c)] => Some([*a, *b, *c]),
+                    _ => None,
+                };
+                let new = match e {
+                    RExpr::Load(src) => Some(RStmt::Move(d, *src)),
+                    RExpr::AddMulF64(v) => slots(v).map(|x| RStmt::AddMulF64(d, x)),
+                    RExpr::SubMulF64(v) => slots(v).map(|x| RStmt::SubMulF64(d, x)),
+                    RExpr::AddMulF32(v) => slots(v).map(|x| RStmt::AddMulF32(d, x)),
+                    RExpr::SubMulF32(v) => slots(v).map(|x| RStmt::SubMulF32(d, x)),
+                    _ => None,
+                };
+                if let Some(n) = new {
+                    *s = n;
+                }
+            }
+            RStmt::If { arms, els } => {
+                for (_, b) in arms {
+                    peephole(b);
+                }
+                peephole(els);
+            }
+            RStmt::Case { arms, els, .. } => {
+                for (_, b) in arms {
+                    peephole(b);
+                }
+                peephole(els);
+            }
+            RStmt::For { body, .. }
+            | RStmt::ForDInt { body, .. }
+            | RStmt::While(_, body)
+            | RStmt::Repeat(body, _)
+            | RStmt::Seq(body) => peephole(body),
+            _ => {}
+        }
+    }
+}
+
 /// Drops a constant store to a frame slot that is stored again with a constant before anything
 /// could read the slot or trap (a trap leaves memory for the host to read): the per-iteration
 /// stores of control variables in straight-line arithmetic.
@@ -211,6 +256,12 @@ fn eligible(s: &RStmt, var: u32) -> bool {
         }
         RStmt::Seq(body) => body.iter().all(|s| eligible(s, var)),
         RStmt::Call(_) | RStmt::Exit | RStmt::Return => false,
+        // Made by `peephole` after unrolling; never seen here.
+        RStmt::Move(..)
+        | RStmt::AddMulF64(..)
+        | RStmt::SubMulF64(..)
+        | RStmt::AddMulF32(..)
+        | RStmt::SubMulF32(..) => false,
     }
 }
 
@@ -394,7 +445,14 @@ impl Subst {
                 }
                 return Some(());
             }
-            RStmt::Call(_) | RStmt::Exit | RStmt::Return => return None,
+            RStmt::Call(_)
+            | RStmt::Exit
+            | RStmt::Return
+            | RStmt::Move(..)
+            | RStmt::AddMulF64(..)
+            | RStmt::SubMulF64(..)
+            | RStmt::AddMulF32(..)
+            | RStmt::SubMulF32(..) => return None,
         };
         out.push(r);
         Some(())
@@ -628,6 +686,35 @@ mod tests {
         // An index out of bounds: the loop is kept and traps where it did.
         assert!(!same(DECLS, "FOR i := #0 TO #5 DO a[i] := 1.0; END_FOR;"));
         assert!(!same(DECLS, "FOR i := #0 TO #3 DO m[i, i] := 1; END_FOR;"));
+    }
+
+    #[test]
+    fn one_step_stores_round_like_the_expressions() {
+        use crate::st::Value;
+        let src = "PROGRAM P\nVAR\n a, b, c, d1, d2, d3 : LREAL; e, f, g, h1, h2, h3 : REAL;\nEND_VAR\n\
+            d1 := a + b * c; d2 := a - b * c; d3 := a; h1 := e + f * g; h2 := e - f * g; h3 := e;\n\
+            END_PROGRAM\n";
+        let p = compile(src).unwrap();
+        let body = &p.tables.pous[0].body;
+        assert!(matches!(body[0], RStmt::AddMulF64(..)) && matches!(body[4], RStmt::SubMulF32(..)));
+        let mut m = Machine::new(&p);
+        let id = m.alloc("P").unwrap();
+        let (a, b, c) = (0.1f64, 3.0e-3f64, -7.7f64);
+        let (e, f, g) = (0.1f32, 3.0e-3f32, -7.7f32);
+        for (n, v) in [("a", a), ("b", b), ("c", c)] {
+            m.write(m.path(id, n).unwrap(), Value::LReal(v)).unwrap();
+        }
+        for (n, v) in [("e", e), ("f", f), ("g", g)] {
+            m.write(m.path(id, n).unwrap(), Value::Real(v)).unwrap();
+        }
+        m.call(id, &[]).unwrap();
+        let r = |n: &str| m.read(m.path(id, n).unwrap());
+        assert_eq!(r("d1"), Value::LReal(a + b * c));
+        assert_eq!(r("d2"), Value::LReal(a - b * c));
+        assert_eq!(r("d3"), Value::LReal(a));
+        assert_eq!(r("h1"), Value::Real(e + f * g));
+        assert_eq!(r("h2"), Value::Real(e - f * g));
+        assert_eq!(r("h3"), Value::Real(e));
     }
 
     #[test]
