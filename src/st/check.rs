@@ -753,7 +753,8 @@ impl Checker {
         }
         self.t.pous[id as usize].temp_image = temp_image;
         let before = self.diags.len();
-        let body = self.stmts(&pou.body);
+        let mut body = self.stmts(&pou.body);
+        super::unroll::peephole(&mut body);
         self.t.pous[id as usize].body = body;
         if self.diags.len() != before {
             return Err(());
@@ -770,7 +771,15 @@ impl Checker {
     // ---- statements ----------------------------------------------------------------------
 
     fn stmts(&mut self, ss: &[Stmt]) -> Vec<RStmt> {
-        ss.iter().filter_map(|s| self.stmt(s).ok()).collect()
+        let mut out = Vec::with_capacity(ss.len());
+        for s in ss {
+            match self.stmt(s) {
+                Ok(RStmt::Seq(v)) => out.extend(v),
+                Ok(s) => out.push(s),
+                Err(()) => {}
+            }
+        }
+        out
     }
 
     fn cond(&mut self, e: &Expr) -> CResult<RExpr> {
@@ -957,6 +966,11 @@ impl Checker {
                 if ty == ElemTy::DInt
                     && let Some(step) = step
                 {
+                    if self.fold
+                        && let Some(u) = super::unroll::unroll(off, &from, &to, step, &body)
+                    {
+                        return Ok(RStmt::Seq(u));
+                    }
                     return Ok(RStmt::ForDInt {
                         var: off,
                         from,
