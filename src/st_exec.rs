@@ -9,24 +9,6 @@ use crate::plan::Plan;
 use crate::scenario::{Record, Scenario, record};
 use crate::st::{Machine, Program, Slot, Value, compile};
 
-/// The bit pattern of an interpreter value, encoded as [`crate::native::Dump`] encodes it.
-pub fn bits(v: Value) -> u64 {
-    match v {
-        Value::Bool(b) => b as u64,
-        Value::SInt(x) => x as i64 as u64,
-        Value::Int(x) => x as i64 as u64,
-        Value::DInt(x) => x as i64 as u64,
-        Value::LInt(x) => x as u64,
-        Value::USInt(x) | Value::Byte(x) => x as u64,
-        Value::UInt(x) | Value::Word(x) => x as u64,
-        Value::UDInt(x) | Value::DWord(x) => x as u64,
-        Value::ULInt(x) => x,
-        Value::Real(x) => x.to_bits() as u64,
-        Value::LReal(x) => x.to_bits(),
-        Value::Enum(_, o) => o as u64,
-    }
-}
-
 fn real(x: f64, kind: RealKind) -> Value {
     match kind {
         RealKind::Lreal => Value::LReal(x),
@@ -169,7 +151,7 @@ pub fn run_st(plan: &Plan, source: &str, sc: &Scenario) -> Result<Vec<Record>, S
             .map_err(|er| run_err("the monitor", call, er))?;
         let read = |list: &[(String, Slot)]| -> Vec<(String, u64)> {
             list.iter()
-                .map(|(n, s)| (n.clone(), bits(m.read(*s))))
+                .map(|(n, s)| (n.clone(), m.read(*s).bits()))
                 .collect()
         };
         out.push(record(call, "outputs", read(&outputs)));

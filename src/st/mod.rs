@@ -125,7 +125,9 @@ impl Value {
         }
     }
 
-    fn to_raw(self) -> u64 {
+    /// The value as its 64-bit slot: REAL/LREAL by `to_bits()` (REAL zero-extended), signed
+    /// integers sign-extended, BOOL 0/1, an enumeration value by its ordinal.
+    pub fn bits(self) -> u64 {
         match self {
             Value::Bool(b) => b as u64,
             Value::SInt(v) => v as i64 as u64,
@@ -448,7 +450,7 @@ impl<'p> Machine<'p> {
             return Err(host_err("enumeration ordinal out of range"));
         }
         match self.mem.get_mut(slot.addr as usize) {
-            Some(cell) => *cell = v.to_raw(),
+            Some(cell) => *cell = v.bits(),
             None => return Err(host_err("slot does not belong to this machine")),
         }
         Ok(())
