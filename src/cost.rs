@@ -73,7 +73,11 @@ pub struct Cost {
 pub fn diff_per_sample(plan: &Plan) -> Ops {
     Ops {
         add: plan.d,
-        mul: plan.binomial[1..].iter().filter(|c| c.abs() != 1).count(),
+        mul: plan
+            .diff_terms
+            .iter()
+            .filter(|t| t.magnitude.is_some())
+            .count(),
         ..Ops::default()
     }
 }
@@ -280,7 +284,8 @@ mod tests {
     #[test]
     fn default_counts() {
         let plan = Plan::new(&Params::defaults());
-        // 1 - 4 + 6 - 4 + 1: four additions, two multiplications (by 4 and 6 and 4: three).
+        // Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] - 4.0 * Tau[3] + Tau[4]: four additions and
+        // three multiplications (the last coefficient is 1).
         assert_eq!(
             diff_per_sample(&plan),
             Ops {

@@ -62,6 +62,18 @@ pub const STATE_LEARNING: i32 = 1;
 /// Comparing each model with the reference.
 pub const STATE_MONITORING: i32 = 2;
 
+/// One term `(+|-) [magnitude *] Tau[index]` of the differencer's expression, i >= 1, as every
+/// implementation writes it: `Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] - 4.0 * Tau[3] + Tau[4]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DiffTerm {
+    /// The history index i.
+    pub index: usize,
+    /// C(D, i), or None when it is 1 (no multiplication).
+    pub magnitude: Option<i64>,
+    /// Subtracted (odd i) rather than added.
+    pub negative: bool,
+}
+
 /// The names of the generated blocks.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Names {
@@ -100,6 +112,8 @@ pub struct Plan {
     pub lag: usize,
     /// Signed binomial coefficients (-1)^i C(D, i), i = 0..=D.
     pub binomial: Vec<i64>,
+    /// The differencer's terms after `Tau[0]`, in evaluation order.
+    pub diff_terms: Vec<DiffTerm>,
     /// Generated names.
     pub names: Names,
 }
@@ -115,6 +129,16 @@ impl Plan {
             let prev = binomial[i - 1];
             binomial.push(-prev * (d - i + 1) as i64 / i as i64);
         }
+        let diff_terms = binomial
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(index, &c)| DiffTerm {
+                index,
+                magnitude: (c.abs() != 1).then_some(c.abs()),
+                negative: c < 0,
+            })
+            .collect();
         let p = &params.name;
         Plan {
             params: params.clone(),
@@ -125,6 +149,7 @@ impl Plan {
             window: d + m + 1,
             lag: d + 1,
             binomial,
+            diff_terms,
             names: Names {
                 buffer: format!("{p}_Buffer"),
                 diff: format!("{p}_Diff"),

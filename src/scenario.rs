@@ -372,7 +372,6 @@ pub fn first_mismatch(expected: &[Record], actual: &[Record], label: &str) -> Op
                 e.kind, e.call, a.kind, a.call
             ));
         }
-        let mut ai = a.values.iter().peekable();
         for (path, bits) in &e.values {
             match a.values.binary_search_by(|(p, _)| p.as_str().cmp(path)) {
                 Ok(i) if a.values[i].1 == *bits => {}
@@ -390,7 +389,6 @@ pub fn first_mismatch(expected: &[Record], actual: &[Record], label: &str) -> Op
                 }
             }
         }
-        let _ = ai.next();
         if e.values.len() != a.values.len() {
             let extra: Vec<&String> = a
                 .values

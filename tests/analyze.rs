@@ -1,15 +1,11 @@
 //! `camgen simulate --out` and `camgen analyze`, run through the real binary as a user runs them.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn camgen(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_camgen"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::Path;
+use std::process::Output;
+
+use common::camgen;
 
 fn ok(out: &Output) -> String {
     assert!(
@@ -352,31 +348,16 @@ fn bad_trace_table() {
         ),
         (&["simulate"], "simulate needs --paper"),
     ];
-    let before: Vec<_> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let before = common::entries(d);
     for (args, expected) in cases {
         let mut a: Vec<&str> = Vec::new();
         if args[0] != "simulate" {
             a.push("analyze");
         }
         a.extend_from_slice(args);
-        let out = camgen(&a, d);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{a:?}: {stderr}");
-        assert!(out.stdout.is_empty(), "{a:?} wrote to stdout");
-        assert!(
-            stderr.contains(expected),
-            "{a:?}: expected {expected:?} in {stderr:?}"
-        );
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{a:?}: {stderr}");
-        assert!(stderr.starts_with("camgen: error: "), "{stderr}");
+        common::assert_bad_input(&a, &camgen(&a, d), expected, false);
     }
-    let after: Vec<_> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let after = common::entries(d);
     assert_eq!(
         before.len(),
         after.len(),

@@ -3,14 +3,14 @@
 //!
 //! A missing C compiler fails these tests (CI installs gcc); it never skips them.
 
+mod common;
+
 use camgen::cbuild::{CBuild, compiler};
-use camgen::emit::c::{emit_c, real_literal};
+use camgen::emit::c::emit_c;
+use camgen::emit::literal::c_real;
 use camgen::params::{GenArgs, RealKind};
 use camgen::plan::{ERR_REFERENCE, ERR_SAMPLE, ERR_THRESHOLD, Plan, STATE_MONITORING};
 use camgen::scenario::{Record, count_values, first_mismatch, run_native_for, standard};
-
-/// The (n, q, d) grid.
-const GRID: [(i64, i64, i64); 5] = [(2, 6, 5), (2, 2, 5), (1, 0, 3), (3, 4, 7), (4, 8, 5)];
 
 fn plan(args: GenArgs) -> Plan {
     Plan::new(&args.resolve().expect("valid parameters"))
@@ -72,7 +72,7 @@ fn compare(plan: &Plan, c: &CBuild, buffers: usize, only: Option<&[&str]>) -> us
 
 #[test]
 fn grid_lreal_bit_exact() {
-    for (n, q, d) in GRID {
+    for (n, q, d) in common::GRID {
         let p = small(n, q, d, RealKind::Lreal);
         let values = compare(&p, &build(&p, false), 3, None);
         eprintln!("lreal n={n} q={q} d={d}: {values} values bit-exact");
@@ -81,7 +81,7 @@ fn grid_lreal_bit_exact() {
 
 #[test]
 fn grid_real_bit_exact() {
-    for (n, q, d) in GRID {
+    for (n, q, d) in common::GRID {
         let p = small(n, q, d, RealKind::Real);
         let values = compare(&p, &build(&p, false), 3, None);
         eprintln!("real n={n} q={q} d={d}: {values} values bit-exact");
@@ -131,33 +131,16 @@ fn events_scenario_exercises_the_error_paths() {
     assert!(seen("Overruns", 1));
 }
 
-fn golden_name(n: i64, q: i64, d: i64, real: RealKind) -> String {
-    format!("c_n{n}_q{q}_d{d}_{}", real.flag())
-}
-
-/// The emitted files of the grid (default N, S, R) are reviewed as golden snapshots.
+/// The emitted files of the golden configurations (default N, S, R) are reviewed as snapshots.
 #[test]
 fn golden_snapshots() {
-    let mut configs: Vec<(i64, i64, i64, RealKind)> = GRID
-        .iter()
-        .map(|&(n, q, d)| (n, q, d, RealKind::Lreal))
-        .collect();
-    configs.push((2, 6, 5, RealKind::Real));
-    for (n, q, d, real) in configs {
-        let p = plan(GenArgs {
-            order: Some(n),
-            q: Some(q),
-            poly_degree: Some(d),
-            real: Some(real),
-            ..Default::default()
-        });
-        let files = emit_c(&p).unwrap();
+    for (name, params) in common::golden_configs() {
+        let files = emit_c(&Plan::new(&params)).unwrap();
         assert_eq!(files[0].0, "CamHealth.h");
         assert_eq!(files[1].0, "CamHealth.c");
-        let stem = golden_name(n, q, d, real);
         insta::with_settings!({snapshot_path => "../golden", prepend_module_to_snapshot => false}, {
-            insta::assert_snapshot!(format!("{stem}.h"), files[0].1);
-            insta::assert_snapshot!(format!("{stem}.c"), files[1].1);
+            insta::assert_snapshot!(format!("c_{name}.h"), common::redact_version(&files[0].1));
+            insta::assert_snapshot!(format!("c_{name}.c"), common::redact_version(&files[1].1));
         });
     }
 }
@@ -203,13 +186,13 @@ fn literals_round_trip() {
         f32::MAX as f64,
         35.0,
     ] {
-        let d = real_literal(x, RealKind::Lreal);
+        let d = c_real(x, RealKind::Lreal);
         assert!(d.contains('.') || d.contains('e'), "{d}");
         assert_eq!(d.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{d}");
         if !(x as f32).is_finite() {
             continue;
         }
-        let f = real_literal(x, RealKind::Real);
+        let f = c_real(x, RealKind::Real);
         let digits = f.strip_suffix('f').expect("float literals end in f");
         assert!(digits.contains('.') || digits.contains('e'), "{f}");
         assert_eq!(

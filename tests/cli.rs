@@ -1,15 +1,8 @@
 //! The command line, run as a user runs it: the real binary, exit codes, stdout and stderr.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn camgen(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_camgen"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
+use common::camgen;
 
 #[test]
 fn default_job_writes_structured_text_to_stdout() {
@@ -205,29 +198,11 @@ fn bad_input_table() {
             "invalid value '0' for '--seeds <K>'",
         ),
     ];
-    let before: Vec<_> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let before = common::entries(d);
     for (args, expected) in cases {
-        let out = camgen(args, d);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(out.stdout.is_empty(), "{args:?} wrote to stdout");
-        assert!(
-            stderr.contains(expected),
-            "{args:?}: expected {expected:?} in {stderr:?}"
-        );
-        if !stderr.starts_with("error: ") {
-            // camgen's own errors are one line; clap's add a usage hint.
-            assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-            assert!(stderr.starts_with("camgen: error: "), "{stderr}");
-        }
+        common::assert_bad_input(args, &camgen(args, d), expected, true);
     }
-    let after: Vec<_> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let after = common::entries(d);
     assert_eq!(
         before.len(),
         after.len(),

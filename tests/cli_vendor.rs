@@ -1,15 +1,11 @@
 //! `--target plcopen|twincat|br|br-c|scl` run as a user runs them: files, directories, refusals.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn camgen(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_camgen"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::Path;
+use std::process::Output;
+
+use common::camgen;
 
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

@@ -58,11 +58,6 @@ pub fn real_type(kind: RealKind) -> &'static str {
     }
 }
 
-/// A real literal in shortest round-trip form, with `f` for float.
-pub fn real_literal(x: f64, kind: RealKind) -> String {
-    c_real(x, kind)
-}
-
 /// One printed value of the test driver: ST path, the driver's print function, C expression.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DumpItem {
@@ -302,8 +297,8 @@ fn common(plan: &Plan) -> Common {
         version: env!("CARGO_PKG_VERSION"),
         real: real_type(kind),
         real_name: kind.st_name(),
-        zero: real_literal(0.0, kind),
-        one: real_literal(1.0, kind),
+        zero: c_real(0.0, kind),
+        one: c_real(1.0, kind),
         fabs: if lreal { "fabs" } else { "fabsf" },
         sqrt: if lreal { "sqrt" } else { "sqrtf" },
         buffer: names.buffer.clone(),
@@ -405,17 +400,17 @@ fn defines(plan: &Plan) -> Vec<Define> {
         ),
         def(
             "PSI",
-            real_literal(p.psi, kind),
+            c_real(p.psi, kind),
             "initial covariance P(0) = psi * I",
         ),
         def(
             "THRESHOLD_DEFAULT",
-            real_literal(p.threshold, kind),
+            c_real(p.threshold, kind),
             "suggested Threshold input",
         ),
         def(
             "REAL_MAX",
-            real_literal(
+            c_real(
                 match kind {
                     RealKind::Lreal => f64::MAX,
                     RealKind::Real => f32::MAX as f64,
@@ -503,18 +498,15 @@ fn source(plan: &Plan, br: bool) -> Source {
     let c = Ctx::new(plan);
     let kind = plan.params.real;
     let terms = plan
-        .binomial
+        .diff_terms
         .iter()
-        .enumerate()
-        .skip(1)
-        .map(|(index, &b)| Term {
-            op: if b < 0 { "-" } else { "+" },
-            factor: if b.abs() == 1 {
-                String::new()
-            } else {
-                format!("{} * ", real_literal(b.abs() as f64, kind))
-            },
-            index,
+        .map(|t| Term {
+            op: if t.negative { "-" } else { "+" },
+            factor: t
+                .magnitude
+                .map(|c| format!("{} * ", c_real(c as f64, kind)))
+                .unwrap_or_default(),
+            index: t.index,
         })
         .collect();
     Source {

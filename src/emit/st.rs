@@ -95,16 +95,13 @@ pub fn diff_expr(
     lit: fn(f64, RealKind) -> String,
 ) -> String {
     let mut s = format!("{tau}[0]");
-    for (i, &c) in plan.binomial.iter().enumerate().skip(1) {
-        let sign = if c < 0 { '-' } else { '+' };
-        if c.abs() == 1 {
-            s.push_str(&format!(" {sign} {tau}[{i}]"));
-        } else {
-            s.push_str(&format!(
-                " {sign} {} * {tau}[{i}]",
-                lit(c.abs() as f64, real)
-            ));
-        }
+    for t in &plan.diff_terms {
+        let sign = if t.negative { '-' } else { '+' };
+        let factor = t
+            .magnitude
+            .map(|c| format!("{} * ", lit(c as f64, real)))
+            .unwrap_or_default();
+        s.push_str(&format!(" {sign} {factor}{tau}[{}]", t.index));
     }
     s
 }

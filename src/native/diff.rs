@@ -8,8 +8,8 @@ use crate::plan::Plan;
 /// Mirrors the generated `<Prefix>_Diff` block.
 #[derive(Clone, Debug)]
 pub struct Differencer<F: Real> {
-    /// Per term i >= 1: the coefficient's magnitude as F (None when it is 1), and its sign.
-    terms: Vec<(Option<F>, bool)>,
+    /// Per term of [`Plan::diff_terms`]: its index, magnitude as F (None when it is 1), sign.
+    terms: Vec<(usize, Option<F>, bool)>,
     /// tau(t) .. tau(t - D); `Tau[0]` is the newest.
     pub tau: Vec<F>,
     /// Samples since the last segment start, saturating at D + 1.
@@ -24,11 +24,15 @@ impl<F: Real> Differencer<F> {
     /// A zero-initialised differencer, as a PLC instance starts.
     pub fn new(plan: &Plan) -> Self {
         Differencer {
-            terms: plan.binomial[1..]
+            terms: plan
+                .diff_terms
                 .iter()
-                .map(|&c| {
-                    let mag = (c.abs() != 1).then(|| F::from_f64(c.abs() as f64));
-                    (mag, c < 0)
+                .map(|t| {
+                    (
+                        t.index,
+                        t.magnitude.map(|c| F::from_f64(c as f64)),
+                        t.negative,
+                    )
                 })
                 .collect(),
             tau: vec![F::ZERO; plan.tau_len],
@@ -54,10 +58,10 @@ impl<F: Real> Differencer<F> {
         self.y = if self.valid {
             // As the ST and C print it: Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] ... + Tau[D].
             let mut y = self.tau[0];
-            for (i, &(mag, negative)) in self.terms.iter().enumerate() {
+            for &(i, mag, negative) in &self.terms {
                 let t = match mag {
-                    Some(c) => c * self.tau[i + 1],
-                    None => self.tau[i + 1],
+                    Some(c) => c * self.tau[i],
+                    None => self.tau[i],
                 };
                 y = if negative { y - t } else { y + t };
             }

@@ -3,6 +3,9 @@
 
 pub mod xml;
 
+use std::path::Path;
+use std::process::{Command, Output};
+
 use camgen::params::{GenArgs, Params, RealKind};
 use camgen::plan::Plan;
 
@@ -70,4 +73,37 @@ pub fn small(n: i64, q: i64, d: i64, real: RealKind) -> Plan {
         .resolve()
         .unwrap(),
     )
+}
+
+/// Runs the real binary in `dir`, as a user runs it.
+pub fn camgen(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_camgen"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A refused input: exit code 2, nothing on stdout, `expected` on stderr, and camgen's own
+/// errors on one line (`clap_ok`: clap's own parse errors, which add a usage hint, are accepted).
+pub fn assert_bad_input(args: &[&str], out: &Output, expected: &str, clap_ok: bool) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?} wrote to stdout");
+    assert!(
+        stderr.contains(expected),
+        "{args:?}: expected {expected:?} in {stderr:?}"
+    );
+    if !(clap_ok && stderr.starts_with("error: ")) {
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.starts_with("camgen: error: "), "{stderr}");
+    }
+}
+
+/// The names of the entries of a directory.
+pub fn entries(dir: &Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect()
 }
