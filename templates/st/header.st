@@ -32,10 +32,11 @@
      Slow task (lower priority), e.g. every 10 fast cycles:
        Monitor(Buf := Buf, Enable := TRUE);
      The monitor processes at most {{ slice }} samples per call, so it keeps up
-     when {{ slice }} > (slow task period / fast task period). If it falls behind,
-     whole buffers are dropped and counted (Overruns, Dropped), never a gap
-     inside a buffer. Outputs: Valid, Busy, Error, ErrorID, State, ModelCount,
-     Model, ReferenceModel, ReferenceValid, Indices, Nrmse, Fault, Updates.
+     when {{ slice }} >= (slow task period / fast task period). If it falls behind,
+     the sampler drops samples and counts them (Overruns, Dropped) until a bank
+     is free; the next buffer then starts fresh: never a gap inside a buffer.
+     Outputs: Valid, Busy, Error, ErrorID, State, ModelCount, Model,
+     ReferenceModel, ReferenceValid, Indices, Nrmse, Fault, Updates.
      The reference and the latched fault are RETAIN: a power cycle keeps them.
 
    ErrorID (Error is TRUE while ErrorID <> 0)
