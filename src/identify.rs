@@ -41,3 +41,18 @@ pub fn nrmse(theta: &[f64], truth: &[f64]) -> f64 {
     let den: f64 = truth.iter().map(|b| b * b).sum();
     (num / den).sqrt()
 }
+
+/// The D-th differences of a trace in f64, None where not valid (a window spanning a segment
+/// boundary, or the first D samples).
+pub fn differences(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Vec<Option<f64>> {
+    let mut diff = Differencer::<f64>::new(plan);
+    torque
+        .iter()
+        .zip(boundary)
+        .enumerate()
+        .map(|(t, (&x, &b))| {
+            diff.step(x, b || t == 0);
+            diff.valid.then_some(diff.y)
+        })
+        .collect()
+}

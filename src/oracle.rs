@@ -4,25 +4,23 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::native::Differencer;
+use crate::identify::differences;
 use crate::plan::Plan;
 
 /// Batch IV over a whole trace in f64 (same validity rules as [`crate::identify::identify`]).
 /// Returns None when there was no update window or the pseudo-inverse failed.
 pub fn batch_iv(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Option<Vec<f64>> {
     let (n, m, w) = (plan.n, plan.m, plan.window);
-    let mut diff = Differencer::<f64>::new(plan);
     let mut hist: Vec<f64> = Vec::with_capacity(w);
     let mut r = DMatrix::<f64>::zeros(m, n);
     let mut rho = DVector::<f64>::zeros(m);
     let mut updates = 0usize;
-    for (t, (&x, &b)) in torque.iter().zip(boundary).enumerate() {
-        diff.step(x, b || t == 0);
-        if !diff.valid {
+    for y in differences(plan, torque, boundary) {
+        let Some(y) = y else {
             hist.clear();
             continue;
-        }
-        hist.insert(0, diff.y);
+        };
+        hist.insert(0, y);
         hist.truncate(w);
         if hist.len() == w {
             let phi = DVector::from_iterator(n, (0..n).map(|j| -hist[1 + j]));

@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, DVector};
 
 use serde::Serialize;
 
-use crate::native::Differencer;
+use crate::identify::differences;
 use crate::params::{GenArgs, PSI_DEFAULT, PSI_RANGE};
 use crate::plan::Plan;
 
@@ -214,20 +214,6 @@ fn lowest(aics: impl Iterator<Item = (usize, f64)>) -> Option<usize> {
     aics.filter(|(_, a)| a.is_finite())
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(n, _)| n)
-}
-
-/// The valid differences of a trace, as (y, valid) per sample.
-pub fn differences(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Vec<Option<f64>> {
-    let mut diff = Differencer::<f64>::new(plan);
-    torque
-        .iter()
-        .zip(boundary)
-        .enumerate()
-        .map(|(t, (&x, &b))| {
-            diff.step(x, b || t == 0);
-            diff.valid.then_some(diff.y)
-        })
-        .collect()
 }
 
 /// Mean of the squares about the mean, over the valid differences.
