@@ -16,12 +16,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Command, Stdio};
 use std::thread::Scope;
 
-use crate::emit::c::{driver, emit_c};
+use crate::emit::c::{DumpItem, driver, emit_c};
 use crate::params::{Buffering, RealKind};
 use crate::plan::Plan;
 use crate::scenario::{
-    Builder, Call, Calls, Layout, MonitorCall, PresetValue, Record, Scenario, TickRef, collect,
-    preset_path,
+    Builder, Call, Calls, Layout, MonitorCall, Preset, PresetValue, Record, Scenario, TickRef,
+    collect, preset_path,
 };
 
 /// Flags of every build: strict C99 with the warnings a careful reviewer asks for (gcc and clang
@@ -434,18 +434,19 @@ impl CBuild {
             .map_err(io(format!("starting {}", self.exe.display())))?;
         let stdin = child.stdin.take().expect("piped stdin");
         let stdout = child.stdout.take().expect("piped stdout");
-        let (kind, mode) = (self.plan.params.real(), self.plan.params.buffering());
-        let presets = preset_lines(&self.plan, sc);
+        let plan = &self.plan;
+        let start = input_start(plan);
+        let items = crate::emit::c::state_items(plan);
         scope.spawn(move || {
             // A write error means the driver stopped; the reader reports why.
             let mut w = BufWriter::with_capacity(1 << 16, stdin);
-            if w.write_all(presets.as_bytes()).is_err() {
+            if w.write_all(start.as_bytes()).is_err() {
                 return;
             }
             let mut line = String::new();
             for t in sc.ticks() {
                 line.clear();
-                input_line(kind, mode, &t, &mut line);
+                tick_lines(plan, &items, &t, &mut line);
                 if w.write_all(line.as_bytes()).is_err() {
                     return;
                 }
@@ -717,20 +718,25 @@ fn inputs_line(kind: RealKind, tag: char, m: &MonitorCall, s: &mut String) {
     s.push('\n');
 }
 
-/// The lines that start a scenario's input: the preset lines `P <index> <bits>`, the index
-/// into the driver's state list ([`crate::emit::c::state_items`]); inline, the I line of the
-/// inputs before the first monitor call (enabled, the plan's threshold, as native).
-pub fn preset_lines(plan: &Plan, sc: &Scenario) -> String {
+/// The line that starts a scenario's input: inline, the I line of the inputs before the first
+/// monitor call (enabled, the plan's threshold, as native); empty otherwise.
+pub fn input_start(plan: &Plan) -> String {
     let mut s = String::new();
-    let kind = plan.params.real();
     if plan.params.buffering() == Buffering::Inline {
-        inputs_line(kind, 'I', &Builder::new(plan).idle_call(), &mut s);
+        inputs_line(
+            plan.params.real(),
+            'I',
+            &Builder::new(plan).idle_call(),
+            &mut s,
+        );
     }
-    if sc.presets.is_empty() {
-        return s;
-    }
-    let items = crate::emit::c::state_items(plan);
-    for p in &sc.presets {
+    s
+}
+
+/// Appends the preset lines `P <index> <bits>` to set before a tick, the index into the
+/// driver's state list `items` ([`crate::emit::c::state_items`]).
+fn preset_lines(plan: &Plan, items: &[DumpItem], presets: &[Preset], s: &mut String) {
+    for p in presets {
         let Some(path) = preset_path(plan, &p.path) else {
             continue;
         };
@@ -741,22 +747,27 @@ pub fn preset_lines(plan: &Plan, sc: &Scenario) -> String {
         let bits = match p.value {
             PresetValue::Udint(x) => x as u64,
             PresetValue::Dint(x) => x as u32 as u64,
-            PresetValue::Real(x) => real_bits(kind, x),
+            PresetValue::Real(x) => real_bits(plan.params.real(), x),
         };
         let _ = writeln!(s, "P {index:x} {bits:x}");
     }
-    s
+}
+
+/// Appends one tick's lines: its presets, then its T (and M) line.
+fn tick_lines(plan: &Plan, items: &[DumpItem], t: &TickRef, s: &mut String) {
+    preset_lines(plan, items, t.presets, s);
+    input_line(plan.params.real(), plan.params.buffering(), t, s);
 }
 
 /// Writes the driver's whole stdin for a scenario to `path`.
 pub fn write_input(plan: &Plan, sc: &Scenario, path: &Path) -> std::io::Result<()> {
-    let (kind, mode) = (plan.params.real(), plan.params.buffering());
+    let items = crate::emit::c::state_items(plan);
     let mut w = BufWriter::new(fs::File::create(path)?);
-    w.write_all(preset_lines(plan, sc).as_bytes())?;
+    w.write_all(input_start(plan).as_bytes())?;
     let mut line = String::new();
     for t in sc.ticks() {
         line.clear();
-        input_line(kind, mode, &t, &mut line);
+        tick_lines(plan, &items, &t, &mut line);
         w.write_all(line.as_bytes())?;
     }
     w.flush()

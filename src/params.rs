@@ -39,6 +39,20 @@ impl RealKind {
             RealKind::Real => "real",
         }
     }
+    /// GUARD, the bound of every estimator quantity used as a factor: 2^58 in REAL, 2^120 in
+    /// LREAL (a sum of 64 products of two such values stays finite; see `plan::Limits`).
+    pub fn guard(self) -> f64 {
+        match self {
+            RealKind::Lreal => 2f64.powi(120),
+            RealKind::Real => 2f64.powi(58),
+        }
+    }
+    /// The largest psi accepted in this type: P(0) = psi I must be within GUARD, or the first
+    /// update of every window leaves GUARD (the direction orthogonal to phi keeps psi) and every
+    /// buffer is a numerical fault. 1e30 in LREAL, GUARD = 2^58 (about 2.88e17) in REAL.
+    pub fn psi_max(self) -> f64 {
+        PSI_RANGE.1.min(self.guard())
+    }
 }
 
 /// How the samples get from the fast task to the monitor (issue 12).
@@ -508,7 +522,7 @@ pub const PSI: Spec = Spec {
     meaning: "P(0) = psi I",
     default: DefaultValue::Real(1e10),
     accepted: Accepted::Closed(1.0, 1e30),
-    why: "see below; 1e30 stays finite in REAL with room for the first products",
+    why: "see below; in REAL at most GUARD = 2^58: P(0) must be within GUARD",
 };
 /// The float type.
 pub const REAL: Spec = Spec {
@@ -629,8 +643,9 @@ pub const THRESHOLD_MAX: f64 = match THRESHOLD.accepted {
     _ => panic!(),
 };
 /// psi: P(0) = psi * I must dwarf (R^T R)^-1, which grows as 1/sigma^4 of the differenced torque,
-/// so small signals need a large psi; 1e30 stays finite in REAL (max 3.4e38) with room for the
-/// first update's products. Below 1 the prior would dominate any realistic signal ([`PSI`]).
+/// so small signals need a large psi; 1e30 stays within LREAL's GUARD, and REAL accepts at most
+/// its GUARD ([`RealKind::psi_max`]). Below 1 the prior would dominate any realistic signal
+/// ([`PSI`]).
 pub const PSI_RANGE: (f64, f64) = match PSI.accepted {
     Accepted::Closed(lo, hi) => (lo, hi),
     _ => panic!(),
@@ -721,6 +736,19 @@ impl GenArgs {
         let real = self.real.unwrap_or(RealKind::Lreal);
         let threshold = THRESHOLD.real(self.threshold, real)?;
         let psi = PSI.real(self.psi, real)?;
+        if psi > real.psi_max() {
+            return Err(err(
+                PSI.flag,
+                format!(
+                    "{} is above GUARD = 2^58 (about {:.3e}) in REAL: P(0) = psi I must stay within GUARD, or the first update of every buffer is a numerical fault; accepted with --real real: {} <= psi <= {:.3e} (LREAL accepts up to {})",
+                    num(psi),
+                    real.guard(),
+                    num(PSI_RANGE.0),
+                    real.psi_max(),
+                    num(PSI_RANGE.1)
+                ),
+            ));
+        }
         // The default slice is 500, or N when N is smaller (every --buffer keeps a valid default).
         let slice = SLICE.int(
             Some(self.slice.unwrap_or(SLICE_DEFAULT.min(buffer as i64))),

@@ -340,15 +340,12 @@ impl Plan {
 impl Limits {
     /// The bounds for float type `real`, buffer length `n` and difference order `d`.
     pub fn new(real: crate::params::RealKind, n: usize, d: usize) -> Limits {
-        let guard_exp: i32 = match real {
-            crate::params::RealKind::Real => 58,
-            crate::params::RealKind::Lreal => 120,
-        };
+        let guard_exp = real.guard().log2() as i32;
         // N (2^D L)^2 <= 2^g  <=>  log2 L <= (g - log2 N - 2D) / 2.
         let room = guard_exp as f64 - (n as f64).log2() - 2.0 * d as f64;
         let sample_exp = (room / 2.0).floor() as i32;
         Limits {
-            guard: 2f64.powi(guard_exp),
+            guard: real.guard(),
             sample: 2f64.powi(sample_exp),
             threshold_max: THRESHOLD_MAX,
             index: 1e6,

@@ -7,8 +7,8 @@
 //! million-sample scenario takes about 10 MB; the comparison itself keeps no history.
 
 use crate::native::{
-    Assess, Buffer, Dump, FifoMonitor, FifoSampler, Inline, Monitor, MonitorInputs, Real, Ring,
-    Sampler,
+    Assess, Buffer, Dump, FifoMonitor, FifoSampler, Inline, Monitor, MonitorInputs, Oriv, Real,
+    Ring, Sampler,
 };
 use crate::params::{Buffering, RealKind};
 use crate::plan::Plan;
@@ -57,14 +57,17 @@ pub struct TickRef<'a> {
     pub boundary: bool,
     /// The monitor call after this tick, if any.
     pub monitor: Option<&'a MonitorCall>,
+    /// The presets to set before this tick.
+    pub presets: &'a [Preset],
 }
 
 const ENABLE: u8 = 1;
 const BOUNDARY: u8 = 2;
 const CALLED: u8 = 4;
 
-/// A state word set in every executor before the first tick: counter saturation is tested by
-/// starting near COUNT_MAX rather than by running 2^32 samples.
+/// A state word set in every executor before a given tick: counter saturation is tested by
+/// starting near COUNT_MAX rather than by running 2^32 samples, and ORIV's inner GUARD checks by
+/// setting its state inside a window ([`guard_breaches`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PresetValue {
     /// A UDINT.
@@ -75,13 +78,16 @@ pub enum PresetValue {
     Real(f64),
 }
 
-/// One preset: the state path as the records name it (`Assess.ModelCount`, `Buf.Ticks`, `Assess.RefSum[0]`).
+/// One preset: the state path as the records name it (`Assess.ModelCount`, `Buf.Ticks`,
+/// `Assess.RefSum[0]`, `Track.Oriv.Cov[0,1]`), set before tick `at` (0: before the first).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Preset {
     /// The path.
     pub path: String,
     /// The value.
     pub value: PresetValue,
+    /// The tick before which it is set.
+    pub at: usize,
 }
 
 /// A named scenario: the ticks in order, stored compactly; read them with [`Scenario::ticks`].
@@ -89,7 +95,7 @@ pub struct Preset {
 pub struct Scenario {
     /// Name, for reports.
     pub name: String,
-    /// State set before the first tick.
+    /// State set before given ticks, in tick order.
     pub presets: Vec<Preset>,
     torque: Vec<f64>,
     flags: Vec<u8>,
@@ -120,6 +126,7 @@ impl Scenario {
             sc: self,
             tick: 0,
             call: 0,
+            preset: 0,
         }
     }
 }
@@ -130,6 +137,7 @@ pub struct Ticks<'a> {
     sc: &'a Scenario,
     tick: usize,
     call: usize,
+    preset: usize,
 }
 
 impl<'a> Iterator for Ticks<'a> {
@@ -139,6 +147,14 @@ impl<'a> Iterator for Ticks<'a> {
         let sc = self.sc;
         let torque = *sc.torque.get(self.tick)?;
         let f = sc.flags[self.tick];
+        let first = self.preset;
+        while sc
+            .presets
+            .get(self.preset)
+            .is_some_and(|p| p.at <= self.tick)
+        {
+            self.preset += 1;
+        }
         self.tick += 1;
         let monitor = (f & CALLED != 0).then(|| {
             self.call += 1;
@@ -149,6 +165,7 @@ impl<'a> Iterator for Ticks<'a> {
             torque,
             boundary: f & BOUNDARY != 0,
             monitor,
+            presets: &sc.presets[first..self.preset],
         })
     }
 
@@ -326,13 +343,30 @@ impl<'a> Builder<'a> {
         self
     }
 
-    /// Sets a state word before the first tick.
+    /// Sets a state word before the next tick (the first, when there is none yet).
     pub fn preset(&mut self, path: &str, value: PresetValue) -> &mut Self {
+        let at = self.sc.len();
+        self.preset_at(at, path, value)
+    }
+
+    /// Sets a state word before tick `at` (which may lie beyond the ticks built so far).
+    pub fn preset_at(&mut self, at: usize, path: &str, value: PresetValue) -> &mut Self {
         self.sc.presets.push(Preset {
             path: path.into(),
             value,
+            at,
         });
         self
+    }
+
+    /// Ticks so far.
+    pub fn len(&self) -> usize {
+        self.sc.len()
+    }
+
+    /// True before the first tick.
+    pub fn is_empty(&self) -> bool {
+        self.sc.is_empty()
     }
 
     /// Appends `count` ticks of one constant sample, the monitor called every `every` ticks.
@@ -354,6 +388,11 @@ impl<'a> Builder<'a> {
     pub fn build(&mut self, name: &str) -> Scenario {
         let mut sc = std::mem::take(&mut self.sc);
         sc.name = name.into();
+        assert!(
+            sc.presets.iter().all(|p| p.at < sc.torque.len()),
+            "{name}: a preset after the last tick"
+        );
+        sc.presets.sort_by_key(|p| p.at);
         sc.torque.shrink_to_fit();
         sc.flags.shrink_to_fit();
         sc.calls.shrink_to_fit();
@@ -650,10 +689,190 @@ pub fn eta_beyond_guard(plan: &Plan) -> Option<(Vec<f64>, Vec<bool>)> {
     Some((torque, boundary))
 }
 
+/// The tick at which a [`GuardBreach`] buffer starting at tick `start` gets its presets: after
+/// ORIV restarted for it and before its segment, in the plan's buffering mode, with every
+/// sample kept and the monitor called every [`MONITOR_EVERY`] ticks from tick 0 on. banks
+/// processes a buffer from the first call after it filled, S samples a call: the presets go
+/// right after that call, so the first slice must end before the segment. fifo and inline
+/// process each sample within MONITOR_EVERY ticks of its own: the presets go in the middle of
+/// the buffer. None when the plan leaves no such tick (S + the segment >= N in banks).
+pub fn guard_preset_tick(plan: &Plan, start: usize) -> Option<usize> {
+    let (len, seg) = (plan.params.buffer(), plan.d + plan.window);
+    match plan.params.buffering() {
+        Buffering::Banks => {
+            // The first call at or after the buffer's last tick (calls follow ticks 9, 19, ..).
+            let call = (start + len).div_ceil(MONITOR_EVERY) * MONITOR_EVERY - 1;
+            (plan.params.slice() + seg < len).then_some(call + 1)
+        }
+        Buffering::Fifo | Buffering::Inline => {
+            (len > seg + 4 * MONITOR_EVERY).then_some(start + (len - seg) / 2)
+        }
+    }
+}
+
+/// ORIV's checks that [`guard_breaches`] trips, in the order of an update (SPEC.md section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuardCheck {
+    /// P eta and P phi within GUARD.
+    PEtaPPhi,
+    /// The gains K within GUARD.
+    Gain,
+    /// The residuals v - Phi^T theta within GUARD.
+    Residual,
+    /// The new theta within GUARD.
+    Theta,
+    /// eta^T P and phi^T P within GUARD.
+    EtaTPPhiTP,
+    /// The new P within GUARD.
+    Covariance,
+}
+
+/// A buffer whose one ORIV update fails exactly one check, from an ORIV state set inside the
+/// window ([`GuardBreach::presets`]).
+#[derive(Clone, Debug)]
+pub struct GuardBreach {
+    /// The check that fails first.
+    pub check: GuardCheck,
+    /// The buffer: a boundary on every sample (no valid difference, ORIV's state stays as it
+    /// is) up to one segment of one update window at its end.
+    pub torque: Vec<f64>,
+    /// Boundary flags.
+    pub boundary: Vec<bool>,
+    /// ORIV state (`Track.Oriv.` paths) to set while the window is empty, after the restart
+    /// at the buffer's first sample; every other word keeps its restart value.
+    pub presets: Vec<(String, f64)>,
+}
+
+/// One buffer per inner GUARD check of ORIV (every check but eta's and S's, which
+/// [`eta_beyond_guard`] and [`singular`] reach by torque alone), each failing at the buffer's
+/// only update. The state cannot be reached that way within a test's budget: each of these
+/// checks needs a P or theta built by several crafted updates (a P with a large antisymmetric
+/// part, for instance), so the state is set directly, as the counters are. Every preset value
+/// keeps the invariants an update starts from (|P_ij|, |theta_i|, |rho_k| <= GUARD; R = 0), so
+/// each check is met from a state the blocks can hold. The checks of P's products need n >= 2
+/// (a non-symmetric P); n = 1 gets the residual and theta ones.
+///
+/// The segment at the end has torque 0 but for spikes: g at the position where its differences
+/// are the instruments only (z = g times a binomial pattern, as in [`singular`]), and at its last
+/// three samples the values that make phi = (-h, 0, ..) or (0, -h, 0, ..) and y = y_last.
+/// Then eta = R^T z = 0, P phi, S, K and the residuals follow in closed form (comments at each
+/// design; `tests/scenarios.rs` recomputes them in the canonical order and asserts which check
+/// fails).
+pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
+    use GuardCheck::*;
+    let (d, n, w, m) = (plan.d, plan.n, plan.window, plan.m);
+    let len = plan.params.buffer();
+    let g_lim = plan.limits.guard;
+    let seg = d + w;
+    let last = seg - 1;
+    let p = last - n - 1 - d;
+    let binomial = |i: usize| (0..i).fold(1.0, |c, j| c * (d - j) as f64 / (j + 1) as f64);
+    // The segment's torque: phi = -h e_j (j = 0 or 1), y = y_last, instruments from spike g.
+    let segment = |g: f64, j: usize, h: f64, y_last: f64| -> Vec<f64> {
+        let mut tau = vec![0.0; seg];
+        tau[p] = g;
+        if j == 0 {
+            tau[last - 1] = h;
+            tau[last] = d as f64 * h + y_last;
+        } else {
+            tau[last - 2] = h;
+            tau[last - 1] = d as f64 * h;
+            tau[last] = (d * d) as f64 * h - binomial(2) * h + y_last;
+        }
+        tau
+    };
+    // z_k = -y(last - D - 1 - k) of that segment (the phi spikes reach z only where D = 1).
+    let instruments = |tau: &[f64]| -> Vec<f64> {
+        let diff = |t: usize| -> f64 {
+            (0..=d.min(t))
+                .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * binomial(i) * tau[t - i])
+                .sum()
+        };
+        (0..m).map(|k| -diff(last - d - 1 - k)).collect()
+    };
+    let cov = |i: usize, j: usize| format!("Track.Oriv.Cov[{i},{j}]");
+    // P = I with the given entries changed.
+    let with_p = |entries: &[(usize, usize, f64)]| -> Vec<(String, f64)> {
+        let mut v = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let e = entries.iter().find(|e| e.0 == i && e.1 == j);
+                v.push((cov(i, j), e.map_or(if i == j { 1.0 } else { 0.0 }, |e| e.2)));
+            }
+        }
+        v
+    };
+    let mut out = Vec::new();
+    let mut push = |check, tau: Vec<f64>, presets| {
+        let mut torque = vec![0.0; len];
+        let mut boundary = vec![true; len];
+        torque[len - seg..].copy_from_slice(&tau);
+        boundary[len - seg + 1..].fill(false);
+        out.push(GuardBreach {
+            check,
+            torque,
+            boundary,
+            presets,
+        });
+    };
+    if n >= 2 {
+        // P = I + a (e0 e1^T - e1 e0^T), a = 3G/4; phi = (0, -2): P phi = (-2a, -2), beyond
+        // GUARD; S22 = 4, det = -(1 + 4 |z|^2), so K = P phi / (1 + 4|z|^2) (times 1, |z|^2)
+        // is within it and theta moves by K1 y.
+        let a = 0.75 * g_lim;
+        push(
+            PEtaPPhi,
+            segment(1.0, 1, 2.0, 1.0),
+            with_p(&[(0, 1, a), (1, 0, -a)]),
+        );
+        // P = a (e0 e1^T - e1 e0^T) (+ I beyond index 1), a = G/2; phi = (0, -1): P phi =
+        // (-a, 0), S22 = 0, det = -1, so K0 = P phi and K1 = |z|^2 P phi, beyond GUARD for
+        // |z|^2 >= 4 (g = 2).
+        let a = 0.5 * g_lim;
+        push(
+            Gain,
+            segment(2.0, 1, 1.0, 1.0),
+            with_p(&[(0, 0, 0.0), (1, 1, 0.0), (0, 1, a), (1, 0, -a)]),
+        );
+    }
+    // P = I, theta = (G/2, 0, ..), phi = (-4, 0, ..), y = 0: E1 = y - phi^T theta = 2 G.
+    let mut presets = with_p(&[]);
+    presets.push(("Track.Oriv.Theta[0]".into(), 0.5 * g_lim));
+    push(Residual, segment(1.0, 0, 4.0, 0.0), presets);
+    // P = 64 |z|^2 I, phi = (-h, 0, ..) with h = 1 / (8 |z|^2), rho_k* = (G/2) / z_k* (the
+    // largest instrument): |P phi| = 8, S22 = 1 / |z|^2, det = -2, K0 = (-4, 0, ..), E0 = z^T rho
+    // = G/2, so the new theta_0 = -2 G.
+    let z = instruments(&segment(1.0, 0, 0.0, 0.0));
+    let zz: f64 = z.iter().map(|x| x * x).sum();
+    let k_max = (0..m).fold(0, |b, k| if z[k].abs() > z[b].abs() { k } else { b });
+    let mut presets = with_p(&(0..n).map(|i| (i, i, 64.0 * zz)).collect::<Vec<_>>());
+    presets.push((format!("Track.Oriv.Rzy[{k_max}]"), 0.5 * g_lim / z[k_max]));
+    push(Theta, segment(1.0, 0, 1.0 / (8.0 * zz), 0.0), presets);
+    if n >= 2 {
+        // P = I + a e0 e1^T, a = 3G/4; phi = (-2, 0, ..): P phi = phi, S22 = 4, but
+        // phi^T P = (-2, -2a, 0, ..), beyond GUARD.
+        push(
+            EtaTPPhiTP,
+            segment(1.0, 0, 2.0, 0.0),
+            with_p(&[(0, 1, 0.75 * g_lim)]),
+        );
+        // P = I + e0 e1^T + c e1 e0^T + (d - 1) e1 e1^T, c = -G/4, d = 7G/8; phi = (-2, 0, ..),
+        // y = 0, g = 2: P phi = (-2, G/2), phi^T P = (-2, -2), K1 = P phi |z|^2 / (1 + 4|z|^2),
+        // the residuals 0; the new P11 = d + G |z|^2 / (1 + 4|z|^2) > G for |z|^2 >= 4.
+        push(
+            Covariance,
+            segment(2.0, 0, 2.0, 0.0),
+            with_p(&[(0, 1, 1.0), (1, 0, -0.25 * g_lim), (1, 1, 0.875 * g_lim)]),
+        );
+    }
+    out
+}
+
 /// Every error code, every State and every guarded path, in order: a learned reference that is
 /// refused (the learning sums preset implausibly), learning, monitoring, standstill (no
 /// excitation) and back, a nearly singular S ([`singular`]), eta beyond GUARD
-/// ([`eta_beyond_guard`]), no updates, a numerical fault, an
+/// ([`eta_beyond_guard`]), each inner GUARD check of ORIV ([`guard_breaches`]), no updates, a
+/// numerical fault, an
 /// out-of-range sample, a bad threshold and disabling while it is set, a refused and a good
 /// loaded reference, staleness, an overrun; the counters preset near COUNT_MAX so that every
 /// saturation is reached.
@@ -704,6 +923,16 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     // Large instruments after a first update: eta = R^T z beyond GUARD, the first check.
     if let Some((torque, boundary)) = eta_beyond_guard(plan) {
         b.samples(&torque, &boundary, MONITOR_EVERY, &idle);
+    }
+    // ORIV's inner checks, one buffer each, from a state set inside the buffer's window.
+    for breach in guard_breaches(plan) {
+        let Some(at) = guard_preset_tick(plan, b.len()) else {
+            break;
+        };
+        for (path, v) in &breach.presets {
+            b.preset_at(at, path, PresetValue::Real(*v));
+        }
+        b.samples(&breach.torque, &breach.boundary, MONITOR_EVERY, &idle);
     }
     // Segments shorter than an update window: no update in the whole buffer.
     let s = take(1);
@@ -1065,16 +1294,11 @@ impl<'a, F: Real> NativeRun<'a, F> {
                     .expect("every output is part of the state")
             })
             .collect();
-        let mut buf = Buffer::new(plan);
-        let mut monitor = Monitor::new(plan);
-        for p in &sc.presets {
-            preset_native(&mut monitor, &mut buf, p);
-        }
         NativeRun {
             ticks: sc.ticks(),
-            buf,
+            buf: Buffer::new(plan),
             sampler: Sampler::default(),
-            monitor,
+            monitor: Monitor::new(plan),
             inputs: MonitorInputs::enabled(plan),
             index: 0,
             slow: fast.iter().any(Option::is_none),
@@ -1095,6 +1319,9 @@ impl<'a, F: Real> NativeRun<'a, F> {
 impl<F: Real> Calls for NativeRun<'_, F> {
     fn next_call(&mut self, call: &mut Call) -> Result<bool, String> {
         for tick in self.ticks.by_ref() {
+            for p in tick.presets {
+                preset_native(&mut self.monitor, &mut self.buf, p);
+            }
             self.sampler.step(
                 &mut self.buf,
                 tick.enable,
@@ -1241,13 +1468,9 @@ pub struct ModeRun<'a, F: Real> {
 impl<'a, F: Real> ModeRun<'a, F> {
     /// Ready to run `sc`; `layout` is [`Layout::new`] of the plan.
     pub fn new(plan: &Plan, sc: &'a Scenario, layout: &Layout) -> Self {
-        let mut blocks = ModeBlocks::new(plan);
-        for p in &sc.presets {
-            blocks.preset(p);
-        }
         ModeRun {
             ticks: sc.ticks(),
-            blocks,
+            blocks: ModeBlocks::new(plan),
             inputs: MonitorInputs::enabled(plan),
             index: 0,
             in_state: layout.output_positions(),
@@ -1260,6 +1483,9 @@ impl<'a, F: Real> ModeRun<'a, F> {
 impl<F: Real> Calls for ModeRun<'_, F> {
     fn next_call(&mut self, call: &mut Call) -> Result<bool, String> {
         for tick in self.ticks.by_ref() {
+            for p in tick.presets {
+                self.blocks.preset(p);
+            }
             let (x, boundary) = (F::from_f64(tick.torque), tick.boundary);
             let full = match &mut self.blocks {
                 ModeBlocks::Fifo {
@@ -1357,9 +1583,12 @@ fn preset_dint(p: &Preset) -> i32 {
     }
 }
 
-/// Applies a preset to the native state. The scenarios preset counters and the learning sums
-/// only; any other path is a bug in a scenario definition.
+/// Applies a preset to the native state. The scenarios preset counters, the learning sums and
+/// ORIV's state; any other path is a bug in a scenario definition.
 fn preset_native<F: Real>(monitor: &mut Monitor<F>, buf: &mut Buffer<F>, p: &Preset) {
+    if preset_oriv(&mut monitor.track.oriv, p) {
+        return;
+    }
     match p.path.as_str() {
         "Age" => monitor.age = preset_udint(p),
         "LastTicks" => monitor.last_ticks = preset_udint(p),
@@ -1388,6 +1617,9 @@ pub fn preset_path(plan: &Plan, path: &str) -> Option<String> {
 
 /// The fifo mode's equivalent of a preset: the buffer's counters are the ring's.
 fn preset_fifo<F: Real>(monitor: &mut FifoMonitor<F>, ring: &mut Ring<F>, p: &Preset) {
+    if preset_oriv(&mut monitor.track.oriv, p) {
+        return;
+    }
     match p.path.as_str() {
         "Age" => monitor.age = preset_udint(p),
         "LastTicks" => monitor.last_ticks = preset_udint(p),
@@ -1401,11 +1633,42 @@ fn preset_fifo<F: Real>(monitor: &mut FifoMonitor<F>, ring: &mut Ring<F>, p: &Pr
 /// The inline mode's equivalent of a preset: it has no buffer and no tick counter (it drops
 /// nothing and counts its own calls), so those presets have nothing to set.
 fn preset_inline<F: Real>(block: &mut Inline<F>, p: &Preset) {
+    if preset_oriv(&mut block.track.oriv, p) {
+        return;
+    }
     match p.path.as_str() {
         "Age" => block.age = preset_udint(p),
         "LastTicks" | "Buf.Overruns" | "Buf.Dropped" | "Buf.Ticks" => {}
         _ => preset_assess(&mut block.assess, p),
     }
+}
+
+/// Sets `Track.Oriv.Theta[i]`, `Cov[i,j]`, `Rzphi[k,j]` or `Rzy[k]`; false for another path.
+fn preset_oriv<F: Real>(o: &mut Oriv<F>, p: &Preset) -> bool {
+    let Some(field) = p.path.strip_prefix("Track.Oriv.") else {
+        return false;
+    };
+    let (name, index) = field
+        .strip_suffix(']')
+        .and_then(|f| f.split_once('['))
+        .unwrap_or_else(|| panic!("no native preset for {}", p.path));
+    let at: Vec<usize> = index
+        .split(',')
+        .map(|i| {
+            i.parse()
+                .unwrap_or_else(|_| panic!("bad index in {}", p.path))
+        })
+        .collect();
+    let n = o.theta.len();
+    let slot = match (name, at.as_slice()) {
+        ("Theta", &[i]) => &mut o.theta[i],
+        ("Cov", &[i, j]) => &mut o.p[i * n + j],
+        ("Rzphi", &[k, j]) => &mut o.r[k * n + j],
+        ("Rzy", &[k]) => &mut o.rho[k],
+        _ => panic!("no native preset for {}", p.path),
+    };
+    *slot = preset_real(p);
+    true
 }
 
 fn preset_assess<F: Real>(a: &mut Assess<F>, p: &Preset) {

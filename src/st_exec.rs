@@ -186,6 +186,9 @@ fn int(v: Value) -> i64 {
 pub struct StRun<'p, 'a> {
     m: Machine<'p>,
     ticks: Ticks<'a>,
+    /// The scenario's presets resolved, in order, and the next one to set.
+    presets: Vec<Option<(Slot, Value)>>,
+    next_preset: usize,
     kind: RealKind,
     index: usize,
     inline: bool,
@@ -228,18 +231,22 @@ impl<'p, 'a> StRun<'p, 'a> {
         };
         let outputs = slots(&m, &layout.outputs)?;
         let state = slots(&m, &layout.state)?;
-        for p in &sc.presets {
-            let Some(path) = preset_path(plan, &p.path) else {
-                continue;
-            };
-            let s = inst.resolve(&m, &path)?;
-            let v = match p.value {
-                PresetValue::Udint(x) => Value::UDInt(x),
-                PresetValue::Dint(x) => Value::DInt(x),
-                PresetValue::Real(x) => real(x, plan.params.real()),
-            };
-            m.write(s, v).map_err(e)?;
-        }
+        // Every preset resolved once, in scenario order (None: the mode has no such word).
+        let presets = sc
+            .presets
+            .iter()
+            .map(|p| {
+                let Some(path) = preset_path(plan, &p.path) else {
+                    return Ok(None);
+                };
+                let v = match p.value {
+                    PresetValue::Udint(x) => Value::UDInt(x),
+                    PresetValue::Dint(x) => Value::DInt(x),
+                    PresetValue::Real(x) => real(x, plan.params.real()),
+                };
+                Ok(Some((inst.resolve(&m, &path)?, v)))
+            })
+            .collect::<Result<Vec<_>, StError>>()?;
         let pos = |m: &Machine| inst.resolve(m, &window_pos_path(layout));
         let release = match plan.params.buffering() {
             Buffering::Banks => Release::Bank(slot(&m, mon, "Bank")?),
@@ -261,6 +268,8 @@ impl<'p, 'a> StRun<'p, 'a> {
         };
         let mut run = StRun {
             ticks: sc.ticks(),
+            presets,
+            next_preset: 0,
             kind: plan.params.real(),
             index: 0,
             inline,
@@ -327,6 +336,12 @@ impl Calls for StRun<'_, '_> {
             format!("run-time error in {what} (monitor call {index}): {err}")
         };
         while let Some(tick) = self.ticks.next() {
+            for _ in tick.presets {
+                if let Some((s, v)) = self.presets[self.next_preset] {
+                    self.write(s, v)?;
+                }
+                self.next_preset += 1;
+            }
             if self.inline
                 && let Some(mc) = tick.monitor
             {

@@ -69,6 +69,7 @@ const CASES: &[Case] = &[
     case(&["--psi", "inf"], 2, "--psi: inf is out of range"),
     case(&["--psi", "-1e10"], 2, "--psi: -1e10 is out of range"),
     case(&["--psi", "1e31"], 2, "--psi: 1e31 is out of range"),
+    case(&["--psi", "1e20", "--real", "real"], 2, "--psi: 1e20 is above GUARD = 2^58 (about 2.882e17) in REAL: P(0) = psi I must stay within GUARD, or the first update of every buffer is a numerical fault; accepted with --real real: 1 <= psi <= 2.882e17"),
     case(&["--real", "double"], 2, "--real: invalid value 'double'; accepted lreal, real"),
     case(&["--slice", "0"], 2, "--slice: 0 is out of range; accepted 1..=10000 (at most --buffer)"),
     case(&["--buffer", "1000", "--slice", "1001"], 2, "--slice: 1001 is out of range; accepted 1..=1000"),

@@ -12,7 +12,10 @@ use camgen::plan::{
     ERR_NONE, ERR_NUMERIC, ERR_REFERENCE, ERROR_CODES, Plan, STATE_DISABLED, STATE_LEARNING,
     STATE_MONITORING, STATE_NO_EXCITATION,
 };
-use camgen::scenario::{Record, eta_beyond_guard, faults, run_native_for, singular, standard};
+use camgen::scenario::{
+    GuardBreach, GuardCheck, Record, eta_beyond_guard, faults, guard_breaches, guard_preset_tick,
+    run_native_for, singular, standard,
+};
 
 fn params(real: RealKind) -> Params {
     GenArgs {
@@ -352,14 +355,17 @@ fn large_instruments_after_an_update_put_eta_beyond_guard() {
     assert!(reached >= 16, "{reached} plans reach it");
 }
 
-/// In the faults scenario every crafted fault is a separate ERR_NUMERIC, besides the white
-/// noise's (which leaves GUARD at a later check).
+/// In the faults scenario every crafted fault is a buffer of its own with ORIV faulted, besides
+/// the white noise's (which leaves GUARD at a later check); the ones a healthy buffer separates
+/// are separate ERR_NUMERIC runs.
 #[test]
 fn the_faults_scenario_reports_each_numerical_fault() {
     for plan in &test_plans() {
         let label = label(plan);
         let sc = faults(plan, 3).unwrap();
         let rec = run_native_for(plan, &sc);
+        // ERR_NUMERIC runs (a healthy buffer ends one), and the buffers released with ORIV
+        // faulted (the guard breaches follow each other).
         let mut runs = 0;
         let mut prev = 0;
         for r in outputs(&rec) {
@@ -369,8 +375,179 @@ fn the_faults_scenario_reports_each_numerical_fault() {
             }
             prev = e;
         }
-        let crafted = [singular(plan).is_some(), eta_beyond_guard(plan).is_some()];
-        let want = 1 + crafted.iter().filter(|&&c| c).count();
-        assert_eq!(runs, want, "{label}: separate numerical faults");
+        let faulted = rec
+            .iter()
+            .filter(|r| r.kind == "state" && value(r, "Track.Oriv.Fault") == 1)
+            .count();
+        let (sing, eta) = (singular(plan).is_some(), eta_beyond_guard(plan).is_some());
+        let crafted = [sing, eta];
+        // guard_preset_tick depends on the plan only through N, S and the segment length.
+        let breaches = match guard_preset_tick(plan, 0) {
+            Some(_) => guard_breaches(plan).len(),
+            None => 0,
+        };
+        let crafted = crafted.iter().filter(|&&c| c).count();
+        let want = 1 + crafted + breaches;
+        assert_eq!(faulted, want, "{label}: buffers with a numerical fault");
+        // The eta buffer and the breaches follow each other: one run.
+        let want_runs = 1 + sing as usize + (eta || breaches > 0) as usize;
+        assert_eq!(runs, want_runs, "{label}: separate ERR_NUMERIC runs");
+    }
+}
+
+/// The checks of one ORIV update in the order of SPEC.md section 3 (oriv.st), each computed as
+/// if every earlier one had passed: eta, P eta and P phi, S, the conditioning of S, K, the
+/// residuals, the new theta, eta^T P and phi^T P, the new P.
+const STAGES: [&str; 9] = [
+    "eta",
+    "P eta, P phi",
+    "S",
+    "cond",
+    "K",
+    "residual",
+    "theta",
+    "eta^T P, phi^T P",
+    "P",
+];
+
+/// Which of [`STAGES`] the update of `y` from state `o` passes, recomputed in the canonical
+/// operation order without stopping at a failed check.
+fn stages<F: Real>(o: &Oriv<F>, y: F, plan: &Plan) -> [bool; 9] {
+    let (n, m) = (plan.n, plan.m);
+    let g = F::from_f64(plan.limits.guard);
+    let ok = |v: &[F]| v.iter().all(|x| x.abs() <= g);
+    let dot = |a: &[F], b: &[F]| a.iter().zip(b).fold(F::ZERO, |acc, (x, y)| acc + *x * *y);
+    // After the push, History[1 + j] is today's History[j].
+    let phi: Vec<F> = (0..n).map(|j| -o.history[j]).collect();
+    let z: Vec<F> = (0..m).map(|k| -o.history[plan.lag - 1 + k]).collect();
+    let zz = dot(&z, &z);
+    let zr = dot(&z, &o.rho);
+    let col = |mat: &[F], rows: usize, j: usize| -> Vec<F> {
+        (0..rows).map(|k| mat[k * n + j]).collect()
+    };
+    let eta: Vec<F> = (0..n).map(|j| dot(&col(&o.r, m, j), &z)).collect();
+    let row = |i: usize| &o.p[i * n..(i + 1) * n];
+    let pe: Vec<F> = (0..n).map(|i| dot(row(i), &eta)).collect();
+    let pp: Vec<F> = (0..n).map(|i| dot(row(i), &phi)).collect();
+    let s = [
+        dot(&eta, &pe) - zz,
+        dot(&eta, &pp) + F::ONE,
+        dot(&phi, &pe) + F::ONE,
+        dot(&phi, &pp),
+    ];
+    let det = s[0] * s[3] - s[1] * s[2];
+    let lim = g * if det.abs() > F::ONE {
+        F::ONE
+    } else {
+        det.abs()
+    };
+    let (i11, i12, i21, i22) = (s[3] / det, -s[1] / det, -s[2] / det, s[0] / det);
+    let k0: Vec<F> = (0..n).map(|i| pe[i] * i11 + pp[i] * i21).collect();
+    let k1: Vec<F> = (0..n).map(|i| pe[i] * i12 + pp[i] * i22).collect();
+    let e = [zr - dot(&eta, &o.theta), y - dot(&phi, &o.theta)];
+    let theta: Vec<F> = (0..n)
+        .map(|i| o.theta[i] + (k0[i] * e[0] + k1[i] * e[1]))
+        .collect();
+    let ep: Vec<F> = (0..n).map(|j| dot(&eta, &col(&o.p, n, j))).collect();
+    let fp: Vec<F> = (0..n).map(|j| dot(&phi, &col(&o.p, n, j))).collect();
+    let p: Vec<F> = (0..n * n)
+        .map(|ij| o.p[ij] - (k0[ij / n] * ep[ij % n] + k1[ij / n] * fp[ij % n]))
+        .collect();
+    [
+        ok(&eta),
+        ok(&pe) && ok(&pp),
+        ok(&s),
+        det != F::ZERO && s.iter().all(|x| x.abs() <= lim),
+        ok(&k0) && ok(&k1),
+        ok(&e),
+        ok(&theta),
+        ok(&ep) && ok(&fp),
+        ok(&p),
+    ]
+}
+
+/// The stage a breach is meant to fail, and the later stages that must pass so that the update
+/// with that check left out changes the state before another check stops it (theta changes
+/// after the residual check, P after eta^T P, R after P): the mutant `Ok := Ok OR ..` of the
+/// check then gives other bits.
+fn design(check: GuardCheck) -> (usize, &'static [usize]) {
+    match check {
+        GuardCheck::PEtaPPhi => (1, &[2, 3, 4, 5]),
+        GuardCheck::Gain => (4, &[5]),
+        GuardCheck::Residual => (5, &[]),
+        GuardCheck::Theta => (6, &[7]),
+        GuardCheck::EtaTPPhiTP => (7, &[]),
+        GuardCheck::Covariance => (8, &[]),
+    }
+}
+
+/// Runs a breach buffer through the native differencer and ORIV, the presets set in the middle
+/// of the stretch; returns the stages its one update passes, and ORIV after the buffer.
+fn breach_run<F: Real>(plan: &Plan, b: &GuardBreach) -> ([bool; 9], Oriv<F>) {
+    let mut diff = Differencer::<F>::new(plan);
+    let mut oriv = Oriv::<F>::new(plan);
+    let n = plan.n;
+    let mut met = None;
+    for (i, (&x, &bd)) in b.torque.iter().zip(&b.boundary).enumerate() {
+        if i == b.torque.len() / 2 {
+            for (path, v) in &b.presets {
+                let f = path.strip_prefix("Track.Oriv.").unwrap();
+                let (name, idx) = f.strip_suffix(']').unwrap().split_once('[').unwrap();
+                let at: Vec<usize> = idx.split(',').map(|k| k.parse().unwrap()).collect();
+                let slot = match name {
+                    "Cov" => &mut oriv.p[at[0] * n + at[1]],
+                    "Theta" => &mut oriv.theta[at[0]],
+                    "Rzy" => &mut oriv.rho[at[0]],
+                    _ => panic!("{path}"),
+                };
+                *slot = F::from_f64(*v);
+            }
+        }
+        diff.step(F::from_f64(x), bd || i == 0);
+        if diff.valid && oriv.run + 1 == plan.window as i32 {
+            assert!(met.is_none(), "one update only");
+            met = Some(stages(&oriv, diff.y, plan));
+        }
+        oriv.step(i == 0, diff.y, diff.valid);
+    }
+    (met.expect("the segment makes an update"), oriv)
+}
+
+/// Each guard breach fails its own check first, and the checks after it that stand between it
+/// and the next change of state pass; natively the update is a numerical fault.
+#[test]
+fn each_guard_breach_fails_its_own_check_first() {
+    for plan in &test_plans() {
+        let label = label(plan);
+        let breaches = guard_breaches(plan);
+        assert_eq!(breaches.len(), if plan.n >= 2 { 6 } else { 2 }, "{label}");
+        for b in &breaches {
+            let (met, fault, updates) = match plan.params.real() {
+                RealKind::Lreal => {
+                    let (met, o) = breach_run::<f64>(plan, b);
+                    (met, o.fault, o.updates)
+                }
+                RealKind::Real => {
+                    let (met, o) = breach_run::<f32>(plan, b);
+                    (met, o.fault, o.updates)
+                }
+            };
+            let (fails, after) = design(b.check);
+            let first = met.iter().position(|&ok| !ok);
+            assert_eq!(
+                first.map(|k| STAGES[k]),
+                Some(STAGES[fails]),
+                "{label} {:?}: stages {met:?}",
+                b.check
+            );
+            for &k in after {
+                assert!(met[k], "{label} {:?}: {} must pass", b.check, STAGES[k]);
+            }
+            assert!(
+                fault && updates == 0,
+                "{label} {:?}: a numerical fault",
+                b.check
+            );
+        }
     }
 }

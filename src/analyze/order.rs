@@ -40,7 +40,7 @@ use serde::Serialize;
 
 use super::suitability::{self, Suitability, gated_differences, robust_sigma};
 use crate::identify::differences;
-use crate::params::{GenArgs, PSI_DEFAULT, PSI_RANGE};
+use crate::params::{GenArgs, PSI_DEFAULT, PSI_RANGE, RealKind};
 use crate::plan::Plan;
 
 /// The highest order tried.
@@ -264,15 +264,17 @@ pub fn paper_scale() -> (f64, f64) {
     (variance(&y).0, robust_sigma(&vals))
 }
 
-/// psi for a differenced signal of robust scale `sigma_y`: (clamped, unclamped).
+/// psi for a differenced signal of robust scale `sigma_y`: (clamped to what `real` accepts,
+/// unclamped).
 /// (Rounded to two significant digits: psi only has to dwarf (R^T R)^-1, its digits beyond
 /// that carry nothing.)
-pub fn suggest_psi(sigma_y: f64, sigma_paper: f64) -> (f64, f64) {
+pub fn suggest_psi(sigma_y: f64, sigma_paper: f64, real: RealKind) -> (f64, f64) {
     let raw = PSI_DEFAULT * (sigma_paper / sigma_y).powi(4);
+    let hi = real.psi_max();
     let clamped = if raw.is_nan() {
-        PSI_RANGE.1
+        hi
     } else {
-        round_sig(raw, 2).clamp(PSI_RANGE.0, PSI_RANGE.1)
+        round_sig(raw, 2).clamp(PSI_RANGE.0, hi)
     };
     (clamped, raw)
 }
@@ -337,7 +339,7 @@ pub fn suggest(
     let (sigma_paper2, sigma_paper) = paper_scale();
     let passed: Vec<f64> = y.iter().flatten().copied().collect();
     let sigma_y = robust_sigma(&passed);
-    let (psi, psi_unclamped) = suggest_psi(sigma_y, sigma_paper);
+    let (psi, psi_unclamped) = suggest_psi(sigma_y, sigma_paper, plan.params.real());
     let configured = plan.params.order();
     let (candidate, why) = match knee {
         Some(k) => (
