@@ -439,8 +439,8 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
     drop(faulty);
 
     // Exceptional paths, in order, on a healthy signal.
-    // Segments 0 ..= r + 8 are used one by one below, then the rest after Relearn.
-    let mut ev = signal_config(plan, (r + 12) * n, seed + 2, None).generate()?;
+    // Segments 0 ..= r + 9 are used one by one below, then the rest after Relearn.
+    let mut ev = signal_config(plan, (r + 13) * n, seed + 2, None).generate()?;
     transients_for_gate(plan, &mut ev.torque, &mut ev.boundary, 1);
     let (t, f) = (&ev.torque, &ev.boundary);
     let mut torque = t.clone();
@@ -492,6 +492,15 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
     k += 1;
     // A low threshold latches the fault; acknowledge clears it.
     call.threshold = 1e-9;
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
+    k += 1;
+    b.then_call(MonitorCall {
+        acknowledge: true,
+        ..call.clone()
+    });
+    // Another one right after the acknowledge: with CONFIRM >= 2 its exceedance counts from 0
+    // again (Acknowledge clears the count), so it does not latch; acknowledged too.
     let s = seg(k);
     b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &call);
     k += 1;

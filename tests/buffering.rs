@@ -282,12 +282,12 @@ fn st_matches_native(plan: &Plan, sc: &Scenario) -> usize {
     let mon = m.alloc(plan.monitor_name()).unwrap();
     let shared = plan.shared_name().map(|n| m.alloc(n).unwrap());
     let sam = plan.sampler_name().map(|n| m.alloc(n).unwrap());
-    for pr in &sc.presets {
+    let preset = |m: &mut Machine, pr: &camgen::scenario::Preset| {
         let (var, path) = match pr.path.strip_prefix("Buf.") {
             Some(rest) if fifo => (shared.unwrap(), rest),
             // Inline has no buffer and no tick counter.
-            Some(_) => continue,
-            None if !fifo && pr.path == "LastTicks" => continue,
+            Some(_) => return,
+            None if !fifo && pr.path == "LastTicks" => return,
             None => (mon, pr.path.as_str()),
         };
         let v = match pr.value {
@@ -296,7 +296,7 @@ fn st_matches_native(plan: &Plan, sc: &Scenario) -> usize {
             camgen::scenario::PresetValue::Real(x) => st_real(x, real),
         };
         m.write(m.path(var, path).unwrap(), v).unwrap();
-    }
+    };
     let native = run_native_mode(plan, sc);
     let skip = camgen::st_exec::not_state(plan);
     let set =
@@ -305,6 +305,9 @@ fn st_matches_native(plan: &Plan, sc: &Scenario) -> usize {
     let mut records = native.iter().peekable();
     let (mut call, mut compared, mut states) = (0, 0, 0);
     for tick in sc.ticks() {
+        for pr in tick.presets {
+            preset(&mut m, pr);
+        }
         if let Some(mc) = tick.monitor {
             inputs = MonitorInputs {
                 enable: mc.enable,
