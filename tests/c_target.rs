@@ -90,6 +90,20 @@ fn grid_real_bit_exact() {
     }
 }
 
+/// CONFIRM = 2: the exceedance count and what Acknowledge does to it reach the outputs (the
+/// events scenario has a faulty model right after an acknowledge); every scenario, native vs C.
+#[test]
+fn confirm_two_bit_exact() {
+    for real in [RealKind::Lreal, RealKind::Real] {
+        let p = plan(GenArgs {
+            confirm: Some(2),
+            ..small(2, 6, 5, real).params.args()
+        });
+        let values = compare(&p, &build(&p, false), 3, None);
+        eprintln!("confirm 2 {}: {values} values bit-exact", real.flag());
+    }
+}
+
 /// The transient gate (`--gate G`): every scenario, native vs trapped C, and it shuts in each.
 #[test]
 fn gate_on_grid_bit_exact() {
