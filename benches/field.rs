@@ -6,10 +6,12 @@
 //! 0.9 -> 0.8 from buffer 15 (sample 150000). With R = 10, each trace gives 15 compared models:
 //! 75 healthy ones over the five seeds, and 50 faulty ones (buffers 15..24 of the faulty traces).
 //! Columns: healthy models above Th, faulty models not above Th (a buffer without a model counts
-//! as missed). `CAMGEN_FIELD_SEEDS` and
+//! as missed). Where `camgen tune` refuses (a blind suitability finding) its cell says `refused`
+//! (with the number of seeds when not all refused) and the line below gives what the
+//! configuration written with `--force` would count. `CAMGEN_FIELD_SEEDS` and
 //! `CAMGEN_FIELD_FIRST_SEED` change the number of seeds and the first.
 
-use camgen::analyze::tune::{Config, Evaluation, evaluate, run_buffers_for, tune};
+use camgen::analyze::tune::{Config, Evaluation, Tuning, evaluate, run_buffers_for, tune};
 use camgen::analyze::{order, suitability};
 use camgen::params::{GenArgs, Params};
 use camgen::plan::Plan;
@@ -139,8 +141,9 @@ fn cases() -> Vec<Case> {
 /// The configurations compared, per seed: the defaults; the defaults with the gate (G = 8), what
 /// the gate alone buys; what `analyze --suggest-order`
 /// proposes (order and psi on the defaults); `camgen tune` on this seed's healthy trace; and
-/// `camgen tune` on another seed's healthy trace (seed + 100), an out-of-sample check.
-fn configs(case: &Case, seed: u64, h: &Trace) -> [Config; 5] {
+/// `camgen tune` on another seed's healthy trace (seed + 100), an out-of-sample check. The last
+/// two are the configurations `--force` writes; the flags say whether tune refused them.
+fn configs(case: &Case, seed: u64, h: &Trace) -> ([Config; 5], [bool; 2]) {
     let defaults = Config {
         params: Params::defaults(),
         gate: None,
@@ -156,17 +159,19 @@ fn configs(case: &Case, seed: u64, h: &Trace) -> [Config; 5] {
     }
     .resolve()
     .expect("a suggested order and psi are in range");
-    let tuned = |t: &Trace| {
-        tune(&GenArgs::default(), &t.torque, &t.boundary, 0.001)
-            .expect("tune runs")
-            .config
+    let tuned = |t: &Trace| -> Tuning {
+        tune(&GenArgs::default(), &t.torque, &t.boundary, 0.001).expect("tune runs")
     };
-    let other = traces(case, seed + 100).0;
+    let (mine, other) = (tuned(h), tuned(&traces(case, seed + 100).0));
+    let refused = [mine.suitability.blind, other.suitability.blind];
     let gated = Config {
         params: Params::defaults(),
         gate: Some(suitability::GATE),
     };
-    [defaults, gated, suggested, tuned(h), tuned(&other)]
+    (
+        [defaults, gated, suggested, mine.config, other.config],
+        refused,
+    )
 }
 
 fn main() {
@@ -199,12 +204,16 @@ fn main() {
     println!("{head}");
     for case in cases() {
         let mut total = [Evaluation::default(); 5];
+        let mut refusals = [0usize; 2];
         let mut choice = String::new();
         // The NRMSE of tune's compared models, healthy and faulty, over the seeds.
         let (mut healthy_nrmse, mut faulty_nrmse) = (Vec::new(), Vec::new());
         for seed in first..first + seeds {
             let (h, f) = traces(&case, seed);
-            let cfgs = configs(&case, seed, &h);
+            let (cfgs, refused) = configs(&case, seed, &h);
+            for (n, r) in refusals.iter_mut().zip(refused) {
+                *n += r as usize;
+            }
             if seed == first {
                 let p = &cfgs[3].params;
                 let plan = Plan::new(&Params::defaults());
@@ -242,18 +251,32 @@ fn main() {
                 ));
             }
         }
+        let counts = |t: &Evaluation| {
+            format!(
+                "{}/{} {}/{}",
+                t.healthy_above, t.healthy, t.faulty_missed, t.faulty
+            )
+        };
         let mut line = format!("{:<32}", case.name);
-        for t in &total {
-            line.push_str(&format!(
-                " {:>17}",
-                format!(
-                    "{}/{} {}/{}",
-                    t.healthy_above, t.healthy, t.faulty_missed, t.faulty
-                )
-            ));
+        for (k, t) in total.iter().enumerate() {
+            let cell = match k.checked_sub(3).map(|i| refusals[i]) {
+                Some(0) | None => counts(t),
+                Some(r) if r as u64 == seeds => "refused".into(),
+                Some(r) => format!("refused {r}/{seeds}"),
+            };
+            line.push_str(&format!(" {cell:>17}"));
         }
         println!("{line}");
         println!("{choice}");
+        if refusals.iter().any(|&r| r > 0) {
+            println!(
+                "    tune refused on {} and {} of {seeds} seeds; with --force: tune {}, tune (other seed) {} (over every seed)",
+                refusals[0],
+                refusals[1],
+                counts(&total[3]),
+                counts(&total[4])
+            );
+        }
         let q = |v: &mut Vec<f64>, at: f64| {
             v.sort_by(f64::total_cmp);
             v.get(((v.len() - 1) as f64 * at).round() as usize)

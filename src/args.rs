@@ -355,8 +355,13 @@ pub struct TuneArgs {
     #[arg(short = 'o', long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Accepted rate of healthy models above the threshold, per model.
-    #[arg(long, value_name = "P", default_value_t = 0.001)]
+    #[arg(long, value_name = "P", default_value_t = crate::analyze::tune::DEFAULT_FALSE_ALARM_RATE)]
     pub false_alarm_rate: f64,
+    /// Write the configuration even when the monitor would be blind on the signal (a blind
+    /// suitability finding: the models follow the converter, or the healthy spread needs a
+    /// threshold above 0.2); the warning stays in the report and in the file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[cfg(test)]

@@ -75,6 +75,8 @@ fn suitability_verdicts_of_the_issue() {
         let t = trace(2, 10, speed, dev, false);
         let s = assess(&plan, &t.torque, &t.boundary);
         assert_eq!(s.verdict, verdict, "{name}: {s:?}");
+        // Blind: the converter's models; a ripple's models still let a fault show.
+        assert_eq!(s.blind, check == "quantisation", "{name}: {s:?}");
         if verdict == Level::Unsuitable {
             assert!(s.reason.starts_with(check), "{name}: {}", s.reason);
             assert!(!s.change.is_empty(), "{name}");
@@ -103,6 +105,113 @@ fn suitability_verdicts_of_the_issue() {
     // About two via-points per 250-sample cam cycle.
     let per_cycle = s.transients as f64 / (t.torque.len() as f64 / 250.0);
     assert!((1.5..=2.5).contains(&per_cycle), "{per_cycle}");
+}
+
+/// 16 bits over +-10x the ideal amplitude (the issue's table): the healthy spread needs a
+/// threshold that would blind the monitor, so analyze calls the trace unsuitable (blind) and tune
+/// refuses to write a configuration (exit code 2, the cause and what to change on stderr, no
+/// file, an existing file untouched) unless --force is given, which writes it with the warning.
+#[test]
+fn tune_refuses_a_blind_trace_and_writes_it_with_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let range = format!("{:?}", range());
+    let sim = |out: &str, bits: &str| {
+        ok(&camgen(
+            &[
+                "simulate",
+                "--out",
+                out,
+                "--buffers",
+                "25",
+                "--seed",
+                "1",
+                "--quantize",
+                bits,
+                "--range",
+                &range,
+            ],
+            d,
+        ))
+    };
+    sim("q16.mat", "16");
+    let refused = |args: &[&str], cause: &str| {
+        let out = camgen(args, d);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        for part in [
+            "camgen: error: tune: ",
+            "no configuration written: the monitor would be blind on this signal (",
+            cause,
+            "what to change: record the torque at a finer resolution",
+            "--force writes it anyway",
+        ] {
+            assert!(stderr.contains(part), "{part:?} not in {stderr}");
+        }
+        // The report with the numbers is printed, the configuration is not.
+        let report = String::from_utf8(out.stdout).unwrap();
+        assert!(report.contains("suitability: unsuitable"), "{report}");
+        assert!(report.contains("\nno configuration written"), "{report}");
+        assert!(!report.contains("\norder = "), "{report}");
+        report
+    };
+    let report = refused(
+        &["tune", "q16.mat", "-o", "camgen.toml"],
+        "healthy spread: at 0.001 false alarms per model only model changes above NRMSE 0.",
+    );
+    assert!(
+        report.contains("unsuitable healthy spread  leave-one-out NRMSE of 25 models"),
+        "{report}"
+    );
+    assert!(!d.join("camgen.toml").exists());
+    std::fs::write(d.join("old.toml"), "order = 3\n").unwrap();
+    refused(&["tune", "q16.mat", "-o", "old.toml"], "healthy spread");
+    assert_eq!(
+        std::fs::read_to_string(d.join("old.toml")).unwrap(),
+        "order = 3\n"
+    );
+    refused(&["tune", "q16.mat"], "healthy spread");
+    // analyze says the same of the trace, from its learning buffers.
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&camgen(&["analyze", "q16.mat", "--json"], d))).unwrap();
+    let s = &v["suitability"];
+    assert_eq!(s["verdict"], "unsuitable", "{s}");
+    assert_eq!(s["blind"], true, "{s}");
+    assert!(
+        s["reason"].as_str().unwrap().starts_with("healthy spread"),
+        "{s}"
+    );
+    assert!(s["spread"]["detectable"].as_f64().unwrap() > 0.2, "{s}");
+    // --force writes the configuration; the warning stays in the report and in the file.
+    let report = ok(&camgen(
+        &["tune", "q16.mat", "-o", "camgen.toml", "--force"],
+        d,
+    ));
+    assert!(
+        report.contains("WARNING: the monitor would be blind on this signal (healthy spread"),
+        "{report}"
+    );
+    assert!(report.contains("wrote camgen.toml"), "{report}");
+    let config = std::fs::read_to_string(d.join("camgen.toml")).unwrap();
+    assert!(
+        config.contains("\n# WARNING: written with --force: the monitor is blind on this signal"),
+        "{config}"
+    );
+    let forced = GenArgs {
+        config: Some(d.join("camgen.toml")),
+        ..Default::default()
+    }
+    .resolve()
+    .unwrap();
+    assert!(forced.threshold() > 0.2, "{}", forced.threshold());
+    // 14 bits: the models follow the converter; refused for that cause.
+    sim("q14.mat", "14");
+    refused(
+        &["tune", "q14.mat", "-o", "camgen14.toml"],
+        "quantisation: the models follow the converter",
+    );
+    assert!(!d.join("camgen14.toml").exists());
 }
 
 /// The issue's must for one seed: without boundary flags, tune's configuration (gate included)

@@ -21,6 +21,20 @@
 //!   the same in every buffer, healthy or not.
 //! - **standstill**: samples in runs of at least [`STANDSTILL_RUN`] differences of magnitude at most
 //!   1 % of the residual scale (a machine at rest, a constant torque).
+//! - **healthy spread**: the models of the first R buffers (the ones the monitor learns its
+//!   reference from, so taken as healthy; with the gate when transients were found), each
+//!   against the mean of the others (leave-one-out NRMSE, `tune::Spread`), and the threshold that
+//!   spread needs for [`tune::DEFAULT_FALSE_ALARM_RATE`] false alarms per model: no smaller model
+//!   change can be told from healthy. Above [`DETECTABLE_MAX`] the monitor is blind to the faults
+//!   it is for. `camgen tune` replaces this estimate by its own, from every buffer of the healthy
+//!   trace under the configuration it chose.
+//!
+//! A finding is **blind** when the monitor cannot see the faults it is for: the models follow the converter
+//! (quantisation unsuitable), there is no signal (residual scale zero), or the healthy spread
+//! hides every fault the monitor is for. `camgen tune` refuses to write a configuration for a
+//! blind signal unless `--force` is given. A dominant periodic component alone is unsuitable but
+//! not blind: the models describe it, yet a threshold from the spread still sees a large change
+//! of the mechanism through it (the ripple row of benches/field.rs).
 //!
 //! Thresholds (checked in benches/field.rs on the simulator's traces and in tests/analyze.rs):
 //! periodic fraction above [`PERIODIC_UNSUITABLE`] is unsuitable, above [`PERIODIC_MARGINAL`]
@@ -31,6 +45,7 @@
 
 use serde::Serialize;
 
+use crate::analyze::tune::{self, Spread};
 use crate::native::Differencer;
 use crate::native::gate::{Gate, warm};
 use crate::params::RealKind;
@@ -49,6 +64,14 @@ pub const PERIODIC_MARGINAL: f64 = 0.2;
 pub const QUANT_MARGINAL: f64 = 0.7;
 /// Lags searched for periodic components.
 pub const PERIODIC_LAGS: (usize, usize) = (64, 1024);
+/// The largest model change (NRMSE against the reference) the healthy spread may hide. The
+/// paper's threshold is 0.1 and its faults lie between 0.1 and 0.2 (the benches' fault, poles
+/// 0.9 -> 0.8, is 0.155); a monitor that can tell only larger changes from healthy misses them.
+/// On the benches' traces every deviation the monitor handles needs at most 0.12, 16 bits over
+/// +-10x needs 0.45 to 0.56.
+pub const DETECTABLE_MAX: f64 = 0.2;
+/// The check's name in the findings.
+pub const SPREAD_CHECK: &str = "healthy spread";
 
 /// The verdict, worst first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -84,6 +107,8 @@ pub struct Finding {
     pub reason: String,
     /// What to change (empty when nothing needs to).
     pub change: String,
+    /// The monitor cannot see the faults it is for on this signal (see the module documentation).
+    pub blind: bool,
 }
 
 /// The measurements and the verdict.
@@ -117,6 +142,10 @@ pub struct Suitability {
     pub periodic_fraction: f64,
     /// Samples at standstill.
     pub standstill_samples: usize,
+    /// The healthy spread (None: fewer than `tune::MIN_MODELS` models to measure it from).
+    pub spread: Option<Spread>,
+    /// Some finding is blind, and `camgen tune` refuses without `--force`.
+    pub blind: bool,
 }
 
 /// The smallest gap between distinct values, accepted as a lattice step when at least 99 % of
@@ -234,6 +263,7 @@ pub fn assess(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Suitability {
             level,
             reason,
             change: change.to_string(),
+            blind: false,
         })
     };
     let valid_per = |count: usize| 1e4 * count as f64 / valid.max(1) as f64;
@@ -419,21 +449,26 @@ pub fn assess(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Suitability {
         add("standstill", Level::Suitable, s_reason, "");
     }
 
-    // The first of the worst findings (quantisation comes before periodic, as its cause).
-    let mut worst = findings[0].clone();
-    for f in &findings {
-        if f.level > worst.level {
-            worst = f.clone();
-        }
+    // No information, or models that follow the converter: blind.
+    for f in &mut findings {
+        f.blind =
+            f.level == Level::Unsuitable && matches!(f.check, "residual scale" | "quantisation");
     }
-    Suitability {
-        verdict: worst.level,
-        reason: if worst.level == Level::Suitable {
-            "every check passed".into()
-        } else {
-            format!("{}: {}", worst.check, worst.reason)
-        },
-        change: worst.change.clone(),
+
+    // The healthy spread of the learning buffers' models, behind the gate the transients call for.
+    let learning = (plan.params.ref_models() * plan.params.buffer()).min(torque.len());
+    let gate = plan.params.gate().or((transients > 0).then_some(GATE));
+    let spread = Spread::measure(
+        plan,
+        gate,
+        &torque[..learning],
+        &boundary[..learning],
+        tune::DEFAULT_FALSE_ALARM_RATE,
+    );
+    let mut s = Suitability {
+        verdict: Level::Suitable,
+        reason: String::new(),
+        change: String::new(),
         findings,
         valid_differences: valid,
         boundary_flags: flags,
@@ -445,7 +480,114 @@ pub fn assess(plan: &Plan, torque: &[f64], boundary: &[bool]) -> Suitability {
         periodic_lag: lag,
         periodic_fraction: frac,
         standstill_samples: still,
+        spread: None,
+        blind: false,
+    };
+    let source = format!(
+        "the first {} buffers (the reference's learning buffers){}",
+        plan.params.ref_models(),
+        if gate.is_some() {
+            ", behind the gate"
+        } else {
+            ""
+        }
+    );
+    s.set_spread(spread, &source);
+    s
+}
+
+impl Suitability {
+    /// Sets the healthy-spread finding from `spread`, measured on `source` (replacing an earlier
+    /// one), and the verdict from every finding.
+    pub fn set_spread(&mut self, spread: Option<Spread>, source: &str) {
+        self.findings.retain(|f| f.check != SPREAD_CHECK);
+        let finding = match &spread {
+            None => Finding {
+                check: SPREAD_CHECK,
+                level: Level::Suitable,
+                reason: format!(
+                    "not measured: fewer than {} models from {source}",
+                    tune::MIN_MODELS
+                ),
+                change: String::new(),
+                blind: false,
+            },
+            Some(sp) => {
+                let measured = format!(
+                    "leave-one-out NRMSE of {} models from {source}: rms {:.4}, largest {:.4}; at {} false alarms per model only model changes above NRMSE {:.3} can be told from healthy",
+                    sp.models, sp.rms, sp.max, sp.p, sp.detectable
+                );
+                if sp.detectable > DETECTABLE_MAX {
+                    // The likely cause: a check that is not suitable, the signal's own defects
+                    // first (the spread is measured behind the gate, so transients come last).
+                    let cause = ["quantisation", "periodic", "standstill", "transients"]
+                        .iter()
+                        .filter_map(|c| self.findings.iter().find(|f| f.check == *c))
+                        .find(|f| f.level > Level::Suitable && !f.change.is_empty());
+                    Finding {
+                        check: SPREAD_CHECK,
+                        level: Level::Unsuitable,
+                        reason: format!(
+                            "{measured}, more than {DETECTABLE_MAX} (the paper's faults are NRMSE 0.1 to 0.2): the monitor would be blind to them{}",
+                            cause.map_or(String::new(), |c| format!(" ({} is the likely cause)", c.check))
+                        ),
+                        change: match cause {
+                            Some(c) => c.change.clone(),
+                            None => "find what makes the healthy buffers' models differ (load, speed, temperature changes within the recording), or record longer buffers (--buffer)".into(),
+                        },
+                        blind: true,
+                    }
+                } else {
+                    Finding {
+                        check: SPREAD_CHECK,
+                        level: Level::Suitable,
+                        reason: measured,
+                        change: String::new(),
+                        blind: false,
+                    }
+                }
+            }
+        };
+        self.findings.push(finding);
+        self.spread = spread;
+        self.blind = self.findings.iter().any(|f| f.blind);
+        // The first of the worst findings (quantisation comes before periodic, as its cause).
+        let mut worst = self.findings[0].clone();
+        for f in &self.findings {
+            if f.level > worst.level {
+                worst = f.clone();
+            }
+        }
+        self.verdict = worst.level;
+        self.reason = if worst.level == Level::Suitable {
+            "every check passed".into()
+        } else {
+            format!("{}: {}", worst.check, worst.reason)
+        };
+        self.change = worst.change;
     }
+}
+
+/// The blind findings in a few words with their numbers, for the refusal and the warnings.
+pub fn blind_summary(s: &Suitability) -> String {
+    let parts: Vec<String> = s
+        .findings
+        .iter()
+        .filter(|f| f.blind)
+        .map(|f| match (f.check, &s.spread) {
+            (SPREAD_CHECK, Some(sp)) => format!(
+                "{SPREAD_CHECK}: at {} false alarms per model only model changes above NRMSE {:.3} can be told from healthy, more than {DETECTABLE_MAX}",
+                sp.p, sp.detectable
+            ),
+            ("quantisation", _) => format!(
+                "quantisation: the models follow the converter, rounding step {:.4e} is {:.0} % of the residual scale and repeats with the cam cycle",
+                s.rounding_step,
+                100.0 * s.quantisation_share
+            ),
+            _ => format!("{}: {}", f.check, f.reason),
+        })
+        .collect();
+    parts.join("; ")
 }
 
 /// The report's text block.
@@ -458,6 +600,12 @@ pub fn text(s: &Suitability) -> String {
     }
     for f in &s.findings {
         let _ = writeln!(out, "  {:<10} {:<15} {}", f.level.word(), f.check, f.reason);
+    }
+    if s.blind {
+        let _ = writeln!(
+            out,
+            "  blind: the monitor cannot see the faults it is for on this signal; camgen tune refuses to write a configuration for it (--force writes one anyway)"
+        );
     }
     out
 }

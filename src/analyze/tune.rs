@@ -4,8 +4,16 @@
 //! The choices, each reported with its numbers:
 //!
 //! - **suitability** first (`analyze::suitability`): an unsuitable trace is said to be so at the
-//!   top of the report and of the config; the parameters are still chosen, but no threshold makes
-//!   a blind signal see.
+//!   top of the report and of the config. Its healthy-spread finding is measured again here, on
+//!   every buffer under the configuration tune chose. When a finding is blind (no fault can
+//!   show: the models follow the converter, or the healthy spread needs a threshold above
+//!   [`suitability::DETECTABLE_MAX`]), [`run`] prints the report and refuses to write the
+//!   configuration (exit code 2, the cause and what to change on stderr) unless `--force` is
+//!   given; with it the configuration is written with the warning in the report and in the file.
+//!   The threshold such a spread needs would blind the monitor, and no other threshold keeps the
+//!   false-alarm rate: 16 bits over +-10x the ideal amplitude (benches/field.rs) gives healthy
+//!   leave-one-out NRMSE up to 0.25 and faulty models from 0.16, for every order 1..=8, psi
+//!   1e4..1e14, gate on or off.
 //! - **gate**: on (G = [`suitability::GATE`]) when the trace has transients its boundary flags do
 //!   not cover, else off (written as the `gate` key).
 //! - **order** and **psi**: `analyze --suggest-order` (`analyze::order`): the knee of the exact
@@ -26,6 +34,9 @@
 //! as given and reported beside what tune would choose.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
+
+use serde::Serialize;
 
 use crate::analyze::order::{self, OrderReport};
 use crate::analyze::suitability::{self, Level, Suitability};
@@ -296,11 +307,58 @@ pub fn spread(plan: &Plan, gate: Option<f64>, torque: &[f64], boundary: &[bool])
     Some((loo.iter().map(|e| e * e).sum::<f64>() / loo.len() as f64).sqrt())
 }
 
+/// The healthy spread of a trace's models and the smallest model change it lets the monitor see
+/// (the suitability check "healthy spread" and tune's threshold).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Spread {
+    /// Models the leave-one-out NRMSEs come from.
+    pub models: usize,
+    /// Their rms.
+    pub rms: f64,
+    /// The largest.
+    pub max: f64,
+    /// The false-alarm rate per model.
+    pub p: f64,
+    /// The threshold the spread needs at that rate ([`threshold_from_spread`], before rounding
+    /// and clamping): model changes of smaller NRMSE cannot be told from healthy.
+    pub detectable: f64,
+}
+
+impl Spread {
+    /// From the leave-one-out NRMSEs (at least two), for a reference of `ref_models`.
+    pub fn from_loo(loo: &[f64], ref_models: usize, p: f64) -> Spread {
+        Spread {
+            models: loo.len(),
+            rms: (loo.iter().map(|e| e * e).sum::<f64>() / loo.len() as f64).sqrt(),
+            max: loo.iter().fold(0.0f64, |m, e| m.max(*e)),
+            p,
+            detectable: threshold_from_spread(loo, ref_models, p).0,
+        }
+    }
+
+    /// The spread of the models of the buffers of `torque` under `plan` and `gate`; None with
+    /// fewer than [`MIN_MODELS`] models.
+    pub fn measure(
+        plan: &Plan,
+        gate: Option<f64>,
+        torque: &[f64],
+        boundary: &[bool],
+        p: f64,
+    ) -> Option<Spread> {
+        let run = run_buffers_for(plan, gate, torque, boundary);
+        let models: Vec<Vec<f64>> = run.buffers.into_iter().filter_map(|b| b.theta).collect();
+        (models.len() >= MIN_MODELS)
+            .then(|| Spread::from_loo(&leave_one_out(&models), plan.params.ref_models(), p))
+    }
+}
+
+/// tune's default false-alarm rate per model (`--false-alarm-rate`), also the rate the
+/// suitability check states the healthy spread at.
+pub const DEFAULT_FALSE_ALARM_RATE: f64 = 0.001;
+
 /// Smallest threshold written (a healthy spread of exactly zero still needs a positive Th that
 /// REAL can hold).
 pub const THRESHOLD_FLOOR: f64 = 1e-6;
-/// A threshold above this is reported as a wide healthy spread.
-pub const WIDE_SPREAD: f64 = 0.2;
 /// Fewest models the spread is estimated from.
 pub const MIN_MODELS: usize = 5;
 
@@ -342,7 +400,7 @@ pub fn tune(
 ) -> Result<Tuning, UsageError> {
     let base = args.resolve()?;
     let plan0 = Plan::new(&base);
-    let suit = suitability::assess(&plan0, torque, boundary);
+    let mut suit = suitability::assess(&plan0, torque, boundary);
     let rep = order::suggest(&plan0, torque, boundary, &suit).ok_or_else(|| {
         UsageError(
             "tune: too few valid differences to fit the AR orders (record more of the running machine)"
@@ -385,6 +443,13 @@ pub fn tune(
     }
     let loo = leave_one_out(&models);
     let (th, ms) = threshold_from_spread(&loo, params.ref_models(), p);
+    suit.set_spread(
+        Some(Spread::from_loo(&loo, params.ref_models(), p)),
+        &format!(
+            "every buffer of this healthy trace under tune's configuration{}",
+            if gate.is_some() { " (gate on)" } else { "" }
+        ),
+    );
     // Rounded up to three significant digits, so the file reads well and stays on the safe side.
     let threshold = ceil_sig(th, 3).clamp(THRESHOLD_FLOOR, THRESHOLD_MAX);
     let threshold_confirm2 =
@@ -429,6 +494,14 @@ pub fn config_text(t: &Tuning, trace: &str) -> String {
             t.suitability.reason
         );
     }
+    if t.suitability.blind {
+        let _ = writeln!(
+            out,
+            "# WARNING: written with --force: the monitor is blind on this signal ({}); what to change: {}",
+            suitability::blind_summary(&t.suitability),
+            t.suitability.change
+        );
+    }
     let _ = writeln!(out, "order = {}", p.order());
     let _ = writeln!(out, "q = {}", p.q());
     let _ = writeln!(out, "diff-order = {}", p.diff_order());
@@ -463,7 +536,14 @@ pub fn report_text(t: &Tuning, trace: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "camgen tune {trace}");
     out.push_str(&suitability::text(s));
-    if s.verdict == Level::Unsuitable {
+    if s.blind {
+        let _ = writeln!(
+            out,
+            "WARNING: the monitor would be blind on this signal ({}); what to change: {}",
+            suitability::blind_summary(s),
+            s.change
+        );
+    } else if s.verdict == Level::Unsuitable {
         let _ = writeln!(
             out,
             "WARNING: on this signal the models follow its defect, not the machine, and with the default threshold no fault shows; the threshold below comes from the healthy spread and may still see a large fault through it, but fix the signal first"
@@ -530,13 +610,6 @@ pub fn report_text(t: &Tuning, trace: &str) -> String {
             String::new()
         }
     );
-    if t.threshold > WIDE_SPREAD {
-        let _ = writeln!(
-            out,
-            "note: the healthy models spread widely: at this false-alarm rate only changes of NRMSE above {:.2} can be told from healthy (the paper's faults are 0.1 to 0.2); see the suitability findings for the cause",
-            t.threshold
-        );
-    }
     let _ = writeln!(
         out,
         "confirm: {}{} (the threshold alone holds P = {} per model; C = 2 would allow Th = {:.4} if exceedances were independent, at one model's delay)",
@@ -564,8 +637,22 @@ pub fn run(args: &TuneArgs) -> Result<String, UsageError> {
     .map_err(|e| UsageError(e.0))?;
     let name = args.trace.display().to_string();
     let t = tune(&args.params, &trace.torque, &trace.boundary, p)?;
-    let config = config_text(&t, &name);
     let mut out = report_text(&t, &name);
+    if t.suitability.blind && !args.force {
+        // The report is the answer even so: print it, then refuse (no file, no config text).
+        let _ = writeln!(out, "no configuration written (--force writes it anyway)");
+        let mut stdout = std::io::stdout().lock();
+        stdout
+            .write_all(out.as_bytes())
+            .and_then(|_| stdout.flush())
+            .map_err(|e| UsageError(format!("cannot write the report: {e}")))?;
+        return Err(UsageError(format!(
+            "tune: {name}: no configuration written: the monitor would be blind on this signal ({}); what to change: {}; --force writes it anyway",
+            suitability::blind_summary(&t.suitability),
+            t.suitability.change
+        )));
+    }
+    let config = config_text(&t, &name);
     match &args.output {
         Some(path) => {
             write_atomic(path, config.as_bytes())?;
