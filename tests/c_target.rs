@@ -173,6 +173,25 @@ fn golden_snapshots_of_the_buffering_modes() {
     }
 }
 
+/// With the transient gate (`--gate 8`, what tune writes) in every buffering mode, as snapshots:
+/// the Gate block, Track's `Frozen` input and `Gated` output, each monitor's `Gated`.
+#[test]
+fn golden_snapshots_with_the_gate() {
+    for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
+        let files = emit_c(&plan(GenArgs {
+            buffering: Some(mode),
+            gate: Some(8.0),
+            ..Default::default()
+        }))
+        .unwrap();
+        let m = mode.flag();
+        insta::with_settings!({snapshot_path => "../golden", prepend_module_to_snapshot => false}, {
+            insta::assert_snapshot!(format!("c_{m}_gate.h"), common::redact_version(&files[0].1));
+            insta::assert_snapshot!(format!("c_{m}_gate.c"), common::redact_version(&files[1].1));
+        });
+    }
+}
+
 fn mode_plan(mode: Buffering, real: RealKind) -> Plan {
     plan(GenArgs {
         buffering: Some(mode),

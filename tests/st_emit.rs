@@ -70,6 +70,28 @@ fn golden_buffering_modes() {
     }
 }
 
+/// With the transient gate (`--gate 8`, what tune writes) in every buffering mode: the library.
+#[test]
+fn golden_gate_in_every_mode() {
+    for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
+        let plan = Plan::new(
+            &GenArgs {
+                buffering: Some(mode),
+                gate: Some(8.0),
+                ..Default::default()
+            }
+            .resolve()
+            .unwrap(),
+        );
+        insta::with_settings!({
+            snapshot_path => "../golden",
+            prepend_module_to_snapshot => false,
+        }, {
+            insta::assert_snapshot!(format!("st_{}_gate", mode.flag()), common::redact_version(&emit_st(&plan).unwrap()));
+        });
+    }
+}
+
 #[test]
 fn same_parameters_same_bytes() {
     for (_, params) in common::golden_configs() {
