@@ -270,7 +270,7 @@ fn main() {
         println!("{choice}");
         if refusals.iter().any(|&r| r > 0) {
             println!(
-                "    tune refused on {} and {} of {seeds} seeds; with --force: tune {}, tune (other seed) {} (over every seed)",
+                "    tune refused on {} of {seeds} seeds, tune (other seed) on {}; the configurations --force writes: tune {}, tune (other seed) {}",
                 refusals[0],
                 refusals[1],
                 counts(&total[3]),

@@ -25,8 +25,8 @@
 //!   reference from, so taken as healthy; with the gate when transients were found), each
 //!   against the mean of the others (leave-one-out NRMSE, `tune::Spread`), and the threshold that
 //!   spread needs for [`tune::DEFAULT_FALSE_ALARM_RATE`] false alarms per model: no smaller model
-//!   change can be told from healthy. Above [`DETECTABLE_MAX`] the monitor is blind to the faults
-//!   it is for. `camgen tune` replaces this estimate by its own, from every buffer of the healthy
+//!   change can be told from healthy. Above [`DETECTABLE_MARGINAL`] it is marginal, above
+//!   [`DETECTABLE_MAX`] the monitor is blind to the faults it is for. `camgen tune` replaces this estimate by its own, from every buffer of the healthy
 //!   trace under the configuration it chose.
 //!
 //! A finding is **blind** when the monitor cannot see the faults it is for: the models follow the converter
@@ -66,10 +66,13 @@ pub const QUANT_MARGINAL: f64 = 0.7;
 pub const PERIODIC_LAGS: (usize, usize) = (64, 1024);
 /// The largest model change (NRMSE against the reference) the healthy spread may hide. The
 /// paper's threshold is 0.1 and its faults lie between 0.1 and 0.2 (the benches' fault, poles
-/// 0.9 -> 0.8, is 0.155); a monitor that can tell only larger changes from healthy misses them.
-/// On the benches' traces every deviation the monitor handles needs at most 0.12, 16 bits over
-/// +-10x needs 0.45 to 0.56.
+/// 0.9 -> 0.8, is 0.155 between the true parameters); a monitor that can tell only larger
+/// changes from healthy misses them. On the 16 deviations x 5 seeds of benches/field.rs, every
+/// trace the monitor handles needs at most 0.125 (white noise 2e-4, from the 10 learning
+/// buffers; tune, from all 25: 0.102), 16 bits over +-10x needs 0.45 to 0.74.
 pub const DETECTABLE_MAX: f64 = 0.2;
+/// ... and above which the spread is marginal: the benches' fault (0.155) is at the edge.
+pub const DETECTABLE_MARGINAL: f64 = 0.15;
 /// The check's name in the findings.
 pub const SPREAD_CHECK: &str = "healthy spread";
 
@@ -517,25 +520,38 @@ impl Suitability {
                     "leave-one-out NRMSE of {} models from {source}: rms {:.4}, largest {:.4}; at {} false alarms per model only model changes above NRMSE {:.3} can be told from healthy",
                     sp.models, sp.rms, sp.max, sp.p, sp.detectable
                 );
+                // The likely cause: a check that is not suitable, the signal's own defects first
+                // (the spread is measured behind the gate, so transients come last).
+                let cause = ["quantisation", "periodic", "standstill", "transients"]
+                    .iter()
+                    .filter_map(|c| self.findings.iter().find(|f| f.check == *c))
+                    .find(|f| f.level > Level::Suitable && !f.change.is_empty());
+                let caused = cause.map_or(String::new(), |c| {
+                    format!(" ({} is the likely cause)", c.check)
+                });
+                let change = match cause {
+                    Some(c) => c.change.clone(),
+                    None => "find what makes the healthy buffers' models differ (load, speed, temperature changes within the recording), or record longer buffers (--buffer)".into(),
+                };
                 if sp.detectable > DETECTABLE_MAX {
-                    // The likely cause: a check that is not suitable, the signal's own defects
-                    // first (the spread is measured behind the gate, so transients come last).
-                    let cause = ["quantisation", "periodic", "standstill", "transients"]
-                        .iter()
-                        .filter_map(|c| self.findings.iter().find(|f| f.check == *c))
-                        .find(|f| f.level > Level::Suitable && !f.change.is_empty());
                     Finding {
                         check: SPREAD_CHECK,
                         level: Level::Unsuitable,
                         reason: format!(
-                            "{measured}, more than {DETECTABLE_MAX} (the paper's faults are NRMSE 0.1 to 0.2): the monitor would be blind to them{}",
-                            cause.map_or(String::new(), |c| format!(" ({} is the likely cause)", c.check))
+                            "{measured}, more than {DETECTABLE_MAX} (the paper's faults are NRMSE 0.1 to 0.2): the monitor would be blind to them{caused}"
                         ),
-                        change: match cause {
-                            Some(c) => c.change.clone(),
-                            None => "find what makes the healthy buffers' models differ (load, speed, temperature changes within the recording), or record longer buffers (--buffer)".into(),
-                        },
+                        change,
                         blind: true,
+                    }
+                } else if sp.detectable > DETECTABLE_MARGINAL {
+                    Finding {
+                        check: SPREAD_CHECK,
+                        level: Level::Marginal,
+                        reason: format!(
+                            "{measured}, more than {DETECTABLE_MARGINAL}: the paper's smaller faults (NRMSE 0.1 to 0.2) would be missed{caused}"
+                        ),
+                        change,
+                        blind: false,
                     }
                 } else {
                     Finding {
@@ -623,6 +639,42 @@ mod tests {
         assert!((q - 0.0125).abs() < 1e-12, "{q}");
         let cont: Vec<f64> = (0..1000).map(|k| (k as f64 * 0.731).sin()).collect();
         assert_eq!(lattice_step(&cont), None);
+    }
+
+    /// The healthy-spread finding's levels, and a later measurement (tune's) replaces the first.
+    #[test]
+    fn the_healthy_spread_sets_the_verdict_and_blindness() {
+        let plan = Plan::new(&crate::params::Params::defaults());
+        let t = crate::sim::paper_trace(3);
+        let mut s = assess(&plan, &t.torque, &t.boundary);
+        assert_eq!(s.verdict, Level::Suitable, "{s:?}");
+        let spread = |detectable| Spread {
+            models: 25,
+            rms: detectable / 4.0,
+            max: detectable / 2.0,
+            p: 0.001,
+            detectable,
+        };
+        for (d, level, blind) in [
+            (0.3, Level::Unsuitable, true),
+            (0.17, Level::Marginal, false),
+            (0.1, Level::Suitable, false),
+        ] {
+            s.set_spread(Some(spread(d)), "test buffers");
+            let found: Vec<&Finding> = s
+                .findings
+                .iter()
+                .filter(|f| f.check == SPREAD_CHECK)
+                .collect();
+            assert_eq!(found.len(), 1);
+            assert_eq!((found[0].level, found[0].blind), (level, blind), "{d}");
+            assert_eq!((s.verdict, s.blind), (level, blind), "{d}");
+            assert!(found[0].reason.contains("test buffers"));
+            if level > Level::Suitable {
+                assert!(s.reason.starts_with(SPREAD_CHECK), "{}", s.reason);
+                assert!(!s.change.is_empty());
+            }
+        }
     }
 
     #[test]
