@@ -355,7 +355,9 @@ pub struct TuneArgs {
     #[arg(short = 'o', long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Accepted rate of healthy models above the threshold, per model.
-    #[arg(long, value_name = "P", default_value_t = crate::analyze::tune::DEFAULT_FALSE_ALARM_RATE)]
+    // The default is analyze::tune::DEFAULT_FALSE_ALARM_RATE (a test there checks it; args
+    // depends on no job module).
+    #[arg(long, value_name = "P", default_value_t = 0.001)]
     pub false_alarm_rate: f64,
     /// Write the configuration even when the monitor would be blind on the signal (a blind
     /// suitability finding: the models follow the converter, or the healthy spread needs a

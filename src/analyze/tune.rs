@@ -672,6 +672,17 @@ mod tests {
     use crate::analyze::{Progress, run_monitor};
     use crate::scenario::signal_config;
 
+    /// `--false-alarm-rate` defaults to the rate the suitability check states the spread at.
+    #[test]
+    fn the_false_alarm_rate_default_is_the_constant() {
+        use clap::Parser;
+        let cli = crate::args::Cli::try_parse_from(["camgen", "tune", "h.csv"]).unwrap();
+        let Some(crate::args::Command::Tune(a)) = cli.command else {
+            panic!("not the tune command");
+        };
+        assert_eq!(a.false_alarm_rate, DEFAULT_FALSE_ALARM_RATE);
+    }
+
     /// Without a gate and with one (`--gate 8`, on a trace with unflagged spikes), the same
     /// models, bit for bit, as the sampler and monitor of `analyze`.
     #[test]
