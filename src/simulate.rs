@@ -60,12 +60,15 @@ pub fn paper_run(plan: &Plan, seed: u64) -> PaperRun {
 /// The median of some values (mean of the middle two for an even count).
 pub fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
     let h = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[h]
+    // The h-th value in f64::total_cmp order, the values before it below: the elements of a
+    // full sort at h - 1 and h (equal under total_cmp means the same bits).
+    let (below, &mut mid, _) = v.select_nth_unstable_by(h, f64::total_cmp);
+    if values.len() % 2 == 1 {
+        mid
     } else {
-        (v[h - 1] + v[h]) / 2.0
+        let prev = below.iter().copied().max_by(f64::total_cmp);
+        (prev.expect("two values or more") + mid) / 2.0
     }
 }
 
@@ -418,4 +421,46 @@ pub fn run_out(args: &SimulateArgs, out: &Path) -> Result<String, UsageError> {
         cfg.ar,
         cfg.seed
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    /// The median by selection against the middle of a full sort, bit for bit: odd and even
+    /// counts, ties, both zeros, infinities.
+    #[test]
+    fn median_is_the_middle_of_the_sorted_values() {
+        let sorted_median = |v: &[f64]| {
+            let mut s = v.to_vec();
+            s.sort_by(f64::total_cmp);
+            let h = s.len() / 2;
+            if s.len() % 2 == 1 {
+                s[h]
+            } else {
+                (s[h - 1] + s[h]) / 2.0
+            }
+        };
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut values = Vec::new();
+        for len in 1..=40 {
+            values.clear();
+            for _ in 0..len {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                values.push(match x >> 61 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => f64::INFINITY,
+                    _ => ((x >> 40) % 7) as f64 - 3.5,
+                });
+            }
+            assert_eq!(
+                median(&values).to_bits(),
+                sorted_median(&values).to_bits(),
+                "{values:?}"
+            );
+        }
+    }
 }

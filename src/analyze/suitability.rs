@@ -123,7 +123,8 @@ pub struct Suitability {
 /// the values are within 1 % of a step of the lattice through the first value.
 pub fn lattice_step(values: &[f64]) -> Option<f64> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    v.sort_by(f64::total_cmp);
+    // Unstable is the same order: values equal under total_cmp have the same bits.
+    v.sort_unstable_by(f64::total_cmp);
     v.dedup();
     let q = v
         .windows(2)
@@ -184,14 +185,65 @@ pub fn gated_differences(
 }
 
 /// The largest autocorrelation of y over the lags (pairs where both are valid), and its lag.
+///
+/// Each lag's three sums take their terms in increasing t, from 0.0, as [`periodic_plain`]'s
+/// loop per lag does; a pair with an invalid side adds a product with 0.0 to each of them, which
+/// leaves a sum that started at +0.0 unchanged (it is never -0.0), so the sums are those of
+/// skipping the pair. That needs finite values (inf times 0.0 is NaN): with an infinite one,
+/// [`periodic_plain`] runs. [`LAG_BLOCK`] lags run side by side over t, so their independent
+/// additions overlap and the lagged values of one t are contiguous.
 fn periodic(y: &[Option<f64>], lags: (usize, usize)) -> (usize, f64) {
     // At most 200000 samples: enough for a fraction to 1e-2, and bounded work.
     let y = &y[..y.len().min(200_000)];
-    let vals: Vec<f64> = y.iter().flatten().copied().collect();
-    if vals.is_empty() {
+    let count = y.iter().flatten().count();
+    if count == 0 {
         return (0, 0.0);
     }
-    let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+    let mean = y.iter().flatten().sum::<f64>() / count as f64;
+    let centred = |v: &Option<f64>| v.map_or(f64::NAN, |x| x - mean);
+    if y.iter().map(centred).any(f64::is_infinite) {
+        return periodic_plain(y, mean, lags);
+    }
+    // Per t: the centred value (0.0 where invalid or NaN), its square, 1.0 valid / 0.0 not.
+    let ok: Vec<f64> = y
+        .iter()
+        .map(|v| (!centred(v).is_nan()) as u8 as f64)
+        .collect();
+    let c: Vec<f64> = y
+        .iter()
+        .map(|v| Some(centred(v)).filter(|x| !x.is_nan()).unwrap_or(0.0))
+        .collect();
+    let sq: Vec<f64> = c.iter().map(|x| x * x).collect();
+    let last = lags.1.min(c.len().saturating_sub(1));
+    let mut best = (0, 0.0);
+    let mut lag0 = lags.0;
+    while lag0 <= last {
+        let block = LAG_BLOCK.min(last + 1 - lag0);
+        let mut sums = [[0.0; 3]; LAG_BLOCK];
+        if block == LAG_BLOCK {
+            sums = lag_block(&c, &sq, &ok, lag0);
+        } else {
+            for (k, s) in sums.iter_mut().take(block).enumerate() {
+                for t in lag0 + k..c.len() {
+                    *s = lag_term(*s, &c, &sq, &ok, t, t - lag0 - k);
+                }
+            }
+        }
+        for (k, &[sxy, sxx, syy]) in sums.iter().take(block).enumerate() {
+            if sxx > 0.0 && syy > 0.0 {
+                let r = sxy / (sxx * syy).sqrt();
+                if r > best.1 {
+                    best = (lag0 + k, r);
+                }
+            }
+        }
+        lag0 += block;
+    }
+    best
+}
+
+/// [`periodic`] one lag at a time, skipping the pairs with a NaN side.
+fn periodic_plain(y: &[Option<f64>], mean: f64, lags: (usize, usize)) -> (usize, f64) {
     let c: Vec<f64> = y.iter().map(|v| v.map_or(f64::NAN, |x| x - mean)).collect();
     let mut best = (0, 0.0);
     for lag in lags.0..=lags.1.min(c.len().saturating_sub(1)) {
@@ -213,6 +265,54 @@ fn periodic(y: &[Option<f64>], lags: (usize, usize)) -> (usize, f64) {
         }
     }
     best
+}
+
+/// Lags computed side by side in [`periodic`].
+const LAG_BLOCK: usize = 16;
+
+/// One pair's terms added to [sxy, sxx, syy]: a product with an invalid side is +-0.0.
+#[inline(always)]
+fn lag_term(s: [f64; 3], c: &[f64], sq: &[f64], ok: &[f64], t: usize, u: usize) -> [f64; 3] {
+    [
+        s[0] + c[t] * c[u],
+        s[1] + sq[t] * ok[u],
+        s[2] + sq[u] * ok[t],
+    ]
+}
+
+/// [sxy, sxx, syy] of each lag `lag0 .. lag0 + LAG_BLOCK`, over t in increasing order.
+fn lag_block(c: &[f64], sq: &[f64], ok: &[f64], lag0: usize) -> [[f64; 3]; LAG_BLOCK] {
+    let top = lag0 + LAG_BLOCK - 1;
+    // Lag lag0 + k starts at t = lag0 + k; from t = top on every lag of the block has a pair.
+    let mut s = [[0.0; 3]; LAG_BLOCK];
+    for (k, s) in s.iter_mut().enumerate() {
+        for t in lag0 + k..top.min(c.len()) {
+            *s = lag_term(*s, c, sq, ok, t, t - lag0 - k);
+        }
+    }
+    // Lanes in reverse lag order, so the lagged values of one t are contiguous: lane j is lag
+    // top - j and pairs t with t - top + j. One sum at a time keeps every lane in a register.
+    let lanes = |i: usize| std::array::from_fn(|j| s[LAG_BLOCK - 1 - j][i]);
+    let from = top.min(c.len());
+    let xy = lane_sums(&c[from..], c, lanes(0));
+    let xx = lane_sums(&sq[from..], ok, lanes(1));
+    let yy = lane_sums(&ok[from..], sq, lanes(2));
+    std::array::from_fn(|k| {
+        let j = LAG_BLOCK - 1 - k;
+        [xy[j], xx[j], yy[j]]
+    })
+}
+
+/// `acc[j] + now[i] * lagged[i + j]` for i in order, every lane j at once.
+#[inline(always)]
+fn lane_sums(now: &[f64], lagged: &[f64], mut acc: [f64; LAG_BLOCK]) -> [f64; LAG_BLOCK] {
+    for (&a, w) in now.iter().zip(lagged.windows(LAG_BLOCK)) {
+        let w: &[f64; LAG_BLOCK] = w.try_into().expect("windows of LAG_BLOCK");
+        for j in 0..LAG_BLOCK {
+            acc[j] = acc[j] + a * w[j];
+        }
+    }
+    acc
 }
 
 /// C(2D, D), the sum of the squared binomial coefficients: the variance gain of the D-th
@@ -465,6 +565,49 @@ pub fn text(s: &Suitability) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The blocked sums against the loop per lag, bit for bit: gaps of every length, lags
+    /// that do not fill the last block, and a trace shorter than the longest lag.
+    #[test]
+    fn periodic_matches_the_loop_per_lag() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let y: Vec<Option<f64>> = (0..5000)
+            .map(|t| {
+                let r = next();
+                let x = (t as f64 * 0.37).sin() + (r % 1000) as f64 * 1e-3;
+                (r % 23 != 0 && !(700..760).contains(&t)).then_some(x)
+            })
+            .collect();
+        let mean =
+            |y: &[Option<f64>]| y.iter().flatten().sum::<f64>() / y.iter().flatten().count() as f64;
+        for (y, lags) in [
+            (&y[..], (64, 1024)),
+            (&y[..], (3, 70)),
+            (&y[..900], (64, 1024)),
+            (&y[..20], (1, 7)),
+        ] {
+            let (lag, r) = periodic(y, lags);
+            let (plain_lag, plain_r) = periodic_plain(y, mean(y), lags);
+            assert_eq!(
+                (lag, r.to_bits()),
+                (plain_lag, plain_r.to_bits()),
+                "{lags:?}"
+            );
+            assert!(r > 0.0, "{lags:?}");
+        }
+        // An infinite difference takes the loop per lag (inf times 0.0 would be NaN).
+        let mut inf = y.clone();
+        inf[100] = Some(f64::INFINITY);
+        let plain = periodic_plain(&inf, mean(&inf), (64, 1024));
+        assert_eq!(periodic(&inf, (64, 1024)), plain);
+        assert_eq!(periodic(&[None; 10], (1, 5)), (0, 0.0));
+    }
 
     #[test]
     fn lattice_found_on_codes_and_not_on_continuous_values() {
