@@ -209,8 +209,10 @@ fn next_update<F: Real>(o: &Oriv<F>, plan: &Plan) -> NextUpdate {
     let g = F::from_f64(plan.limits.guard);
     let within = |x: &F| x.abs() <= g;
     // After the push, History[1 + j] is today's History[j].
-    let phi: Vec<F> = (0..n).map(|j| -o.history[j]).collect();
-    let z: Vec<F> = (0..m).map(|k| -o.history[plan.lag - 1 + k]).collect();
+    let phi: Vec<F> = (0..n).map(|j| -o.history.words()[j]).collect();
+    let z: Vec<F> = (0..m)
+        .map(|k| -o.history.words()[plan.lag - 1 + k])
+        .collect();
     let mut zz = F::ZERO;
     for k in 0..m {
         zz = zz + z[k] * z[k];

@@ -631,6 +631,9 @@ impl Kept {
     }
 }
 
+/// Samples read at a time by [`drive`] (32 KB).
+const BLOCK_SAMPLES: usize = 1024;
+
 /// Streams a trace through a [`Run`] in float type F. The bar is told the bytes consumed.
 fn drive<F: Real>(
     plan: &Plan,
@@ -640,16 +643,17 @@ fn drive<F: Real>(
 ) -> Result<Analysis, TraceError> {
     let mut run = Run::<F>::new(plan);
     let mut reported = 0;
-    while let Some(s) = stream.next_sample()? {
-        kept.push(&s);
-        if !run.push(s.torque, s.boundary) {
-            break;
+    let mut block = Vec::with_capacity(BLOCK_SAMPLES);
+    'read: while stream.next_samples(&mut block, BLOCK_SAMPLES)? {
+        for s in &block {
+            kept.push(s);
+            if !run.push(s.torque, s.boundary) {
+                break 'read;
+            }
         }
-        if run.fed() & 0xFFFF == 0 {
-            let c = stream.consumed();
-            bar.add(c.saturating_sub(reported));
-            reported = c;
-        }
+        let c = stream.consumed();
+        bar.add(c.saturating_sub(reported));
+        reported = c;
     }
     bar.add(stream.file_len().saturating_sub(reported));
     Ok(run.finish())

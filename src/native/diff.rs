@@ -11,6 +11,7 @@
 //! and 2 one call later with Restart: every later Y and Valid is the same.
 
 use super::real::Real;
+use super::shift::ShiftRegister;
 use super::state::Dump;
 use crate::plan::Plan;
 
@@ -21,7 +22,7 @@ pub struct Differencer<F: Real> {
     /// as F (None when it is 1) and sign.
     terms: Vec<(Option<F>, bool)>,
     /// tau(t) .. tau(t - D); `Tau[0]` is the newest.
-    pub tau: Vec<F>,
+    pub tau: ShiftRegister<F>,
     /// Samples since the last segment start, saturating at D + 1.
     pub run: i32,
     /// Output y(t) (0.0 while not valid).
@@ -43,7 +44,7 @@ impl<F: Real> Differencer<F> {
                     (t.magnitude.map(|c| F::from_f64(c as f64)), t.negative)
                 })
                 .collect(),
-            tau: vec![F::ZERO; plan.tau_len],
+            tau: ShiftRegister::new(plan.tau_len),
             run: 0,
             y: F::ZERO,
             valid: false,
@@ -59,9 +60,7 @@ impl<F: Real> Differencer<F> {
     /// out, so the window restarts at the previous sample (`boundary` takes precedence).
     pub fn step_restart(&mut self, x: F, boundary: bool, restart: bool) {
         // Tau[i] := Tau[i - 1], i = D down to 1; Tau[0] := x.
-        let d = self.tau.len() - 1;
-        self.tau.copy_within(..d, 1);
-        self.tau[0] = x;
+        self.tau.push(x);
         if boundary {
             self.run = 1;
         } else if restart {
@@ -73,8 +72,9 @@ impl<F: Real> Differencer<F> {
         self.valid = self.run == self.tau.len() as i32;
         self.y = if self.valid {
             // As the ST and C print it: Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] ... + Tau[D].
-            let mut y = self.tau[0];
-            for (&(mag, negative), &tau) in self.terms.iter().zip(&self.tau[1..]) {
+            let tau = self.tau.words();
+            let mut y = tau[0];
+            for (&(mag, negative), &tau) in self.terms.iter().zip(&tau[1..]) {
                 let t = match mag {
                     Some(c) => c * tau,
                     None => tau,
@@ -92,7 +92,7 @@ impl<F: Real> Dump for Differencer<F> {
     fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
         out.push((format!("{prefix}Y"), self.y.bits()));
         out.push((format!("{prefix}Valid"), self.valid as u64));
-        for (i, t) in self.tau.iter().enumerate() {
+        for (i, t) in self.tau.words().iter().enumerate() {
             out.push((format!("{prefix}Tau[{i}]"), t.bits()));
         }
         out.push((format!("{prefix}Run"), self.run as i64 as u64));

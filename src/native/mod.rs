@@ -130,6 +130,7 @@ mod monitor;
 mod oriv;
 mod real;
 mod sampler;
+mod shift;
 mod state;
 
 pub use assess::Assess;
@@ -140,4 +141,5 @@ pub use monitor::{Monitor, MonitorInputs};
 pub use oriv::Oriv;
 pub use real::Real;
 pub use sampler::{Buffer, COUNT_MAX, Sampler};
+pub use shift::ShiftRegister;
 pub use state::Dump;

@@ -2,6 +2,7 @@
 //! [`crate::native`]'s module documentation.
 
 use super::real::Real;
+use super::shift::ShiftRegister;
 use super::state::Dump;
 use crate::plan::Plan;
 
@@ -18,7 +19,7 @@ pub struct Oriv<F: Real> {
     psi: F,
     guard: F,
     /// y(t) .. y(t - D - m); `History[0]` is the newest.
-    pub history: Vec<F>,
+    pub history: ShiftRegister<F>,
     /// Consecutive valid differences, saturating at the window length D + m + 1.
     pub run: i32,
     /// P, n x n.
@@ -50,7 +51,7 @@ impl<F: Real> Oriv<F> {
             lag: plan.lag,
             psi: F::from_f64(plan.params.psi()),
             guard: F::from_f64(plan.limits.guard),
-            history: vec![F::ZERO; plan.window],
+            history: ShiftRegister::new(plan.window),
             run: 0,
             p: vec![F::ZERO; n * n],
             r: vec![F::ZERO; m * n],
@@ -72,8 +73,7 @@ impl<F: Real> Oriv<F> {
         } else if !self.fault {
             // History[i] := History[i - 1], i = D + m down to 1; History[0] := y.
             let w = self.history.len();
-            self.history.copy_within(..w - 1, 1);
-            self.history[0] = y;
+            self.history.push(y);
             if self.run < w as i32 {
                 self.run += 1;
             }
@@ -85,7 +85,7 @@ impl<F: Real> Oriv<F> {
 
     fn restart(&mut self) {
         let n = self.n;
-        self.history.fill(F::ZERO);
+        self.history.clear();
         self.run = 0;
         for i in 0..n {
             for j in 0..n {
@@ -124,7 +124,7 @@ impl<F: Real> Oriv<F> {
     fn update_n<const N: usize>(&mut self, y: F) {
         let g = self.guard;
         let within = |x: F| x.abs() <= g;
-        let h = &self.history;
+        let h = self.history.words();
         // z[k] = -History[D + 1 + k] is formed where it is used (`-hz`): the same value.
         let zh = &h[self.lag..self.lag + self.m];
         let r = self.r.as_chunks_mut::<N>().0;
@@ -268,7 +268,7 @@ impl<F: Real> Dump for Oriv<F> {
         }
         out.push((format!("{prefix}Updates"), self.updates as u64));
         out.push((format!("{prefix}Fault"), self.fault as u64));
-        for (i, v) in self.history.iter().enumerate() {
+        for (i, v) in self.history.words().iter().enumerate() {
             out.push((format!("{prefix}History[{i}]"), v.bits()));
         }
         out.push((format!("{prefix}Run"), self.run as i64 as u64));

@@ -379,6 +379,7 @@ impl CsvSource {
         ))
     }
 
+    #[inline]
     pub(super) fn next_sample(&mut self) -> Result<Option<Sample>, TraceError> {
         if !std::mem::take(&mut self.held) {
             if !self.read_row()? {

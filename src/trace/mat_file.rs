@@ -503,11 +503,19 @@ impl MatChannel {
         }
         let e = Endian { big: self.big };
         self.block.clear();
-        self.block.extend(
-            raw[..got - got % self.size]
-                .chunks_exact(self.size)
-                .map(|b| e.value(self.ty, b)),
-        );
+        let whole = &raw[..got - got % self.size];
+        if self.ty == MI_DOUBLE && !self.big {
+            // What B&R and `simulate --out` write: the same values as `Endian::value`, without
+            // its match per value.
+            self.block.extend(
+                whole
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+            );
+        } else {
+            self.block
+                .extend(whole.chunks_exact(self.size).map(|b| e.value(self.ty, b)));
+        }
         self.at = 0;
         if self.block.is_empty() {
             let what = match &self.failure {
@@ -627,6 +635,74 @@ impl MatSource {
             names.1,
             names.2,
         ))
+    }
+
+    /// [`MatSource::next_sample`] until `out` holds `max` samples; true at the end. The
+    /// samples already decoded are taken straight from the blocks; a block to decode, the
+    /// ideal channel and a refused value go through `next_sample` (which reports the error).
+    pub(super) fn next_samples(
+        &mut self,
+        out: &mut Vec<Sample>,
+        max: usize,
+    ) -> Result<bool, TraceError> {
+        let decoded = |c: &MatChannel| c.block.len() - c.at;
+        while out.len() < max {
+            let mut run = (max - out.len()).min(decoded(&self.torque));
+            run = run.min((self.len - self.index).try_into().unwrap_or(usize::MAX));
+            if let Some(b) = &self.boundary {
+                run = run.min(decoded(b));
+            }
+            if run == 0 || (self.ideal.is_some() && self.index < self.ideal_samples) {
+                match self.next_sample()? {
+                    Some(s) => out.push(s),
+                    None => return Ok(true),
+                }
+                continue;
+            }
+            let torque = &self.torque.block[self.torque.at..self.torque.at + run];
+            let mut good = run;
+            match &self.boundary {
+                Some(b) => {
+                    let flags = &b.block[b.at..b.at + run];
+                    for (i, (&t, &f)) in torque.iter().zip(flags).enumerate() {
+                        if !t.is_finite() || (f != 0.0 && f != 1.0) {
+                            good = i;
+                            break;
+                        }
+                        out.push(Sample {
+                            torque: t,
+                            boundary: f == 1.0,
+                            ideal: None,
+                        });
+                    }
+                }
+                None => {
+                    for (i, &t) in torque.iter().enumerate() {
+                        if !t.is_finite() {
+                            good = i;
+                            break;
+                        }
+                        out.push(Sample {
+                            torque: t,
+                            boundary: false,
+                            ideal: None,
+                        });
+                    }
+                }
+            }
+            for c in std::iter::once(&mut self.torque).chain(self.boundary.as_mut()) {
+                c.at += good;
+                c.read += good as u64;
+            }
+            self.index += good as u64;
+            if good < run {
+                // The refused value: next_sample says why.
+                if let Some(s) = self.next_sample()? {
+                    out.push(s);
+                }
+            }
+        }
+        Ok(false)
     }
 
     pub(super) fn next_sample(&mut self) -> Result<Option<Sample>, TraceError> {

@@ -187,6 +187,11 @@ pub struct TraceStream {
     pub ideal_column: Option<String>,
     file_len: u64,
     source: Source,
+    /// An error met after some samples of a block: the next [`TraceStream::next_samples`]
+    /// returns it.
+    pending: Option<TraceError>,
+    /// The end of the trace has been reached.
+    ended: bool,
 }
 
 enum Source {
@@ -217,6 +222,8 @@ impl TraceStream {
             ideal_column,
             file_len,
             source,
+            pending: None,
+            ended: false,
         })
     }
 
@@ -227,6 +234,30 @@ impl TraceStream {
             Source::Csv(s) => s.next_sample(),
             Source::Mat(s) => s.next_sample(),
         }
+    }
+
+    /// The next samples, at most `max`, in `out` (emptied first); false at the end of the trace.
+    /// An error is returned once the samples before it have been handed out (by the next call),
+    /// so a caller that stops early sees the same samples and errors as with
+    /// [`TraceStream::next_sample`].
+    pub fn next_samples(&mut self, out: &mut Vec<Sample>, max: usize) -> Result<bool, TraceError> {
+        out.clear();
+        if let Some(e) = self.pending.take() {
+            return Err(e);
+        }
+        if self.ended {
+            return Ok(false);
+        }
+        let read = match &mut self.source {
+            Source::Csv(s) => fill(out, max, || s.next_sample()),
+            Source::Mat(s) => s.next_samples(out, max),
+        };
+        match read {
+            Ok(ended) => self.ended = ended,
+            Err(e) if out.is_empty() => return Err(e),
+            Err(e) => self.pending = Some(e),
+        }
+        Ok(!out.is_empty())
     }
 
     /// The file's size in bytes.
@@ -260,6 +291,22 @@ impl TraceStream {
     pub fn path(&self) -> &Path {
         &self.path
     }
+}
+
+/// Appends samples from `next` to `out` until it holds `max` or the trace ends (true).
+#[inline(always)]
+fn fill(
+    out: &mut Vec<Sample>,
+    max: usize,
+    mut next: impl FnMut() -> Result<Option<Sample>, TraceError>,
+) -> Result<bool, TraceError> {
+    while out.len() < max {
+        match next()? {
+            Some(s) => out.push(s),
+            None => return Ok(true),
+        }
+    }
+    Ok(false)
 }
 
 /// Opens `path` if it is a regular, non-empty file. The type is checked before opening, so a
@@ -556,6 +603,98 @@ mod tests {
         let e = read_trace(&p, None, None).unwrap_err().0;
         assert!(e.contains("variable 'torque' is truncated"), "{e}");
         assert!(e.contains("of 20000 values"), "{e}");
+    }
+
+    /// Every sample, then the error if any, one at a time.
+    fn one_by_one(p: &Path, opts: &TraceOptions) -> (Vec<Sample>, Option<String>) {
+        let mut s = TraceStream::open(p, opts).unwrap();
+        let mut out = Vec::new();
+        loop {
+            match s.next_sample() {
+                Ok(Some(x)) => out.push(x),
+                Ok(None) => return (out, None),
+                Err(e) => return (out, Some(e.0)),
+            }
+        }
+    }
+
+    /// The same through `next_samples`, `max` at a time.
+    fn in_blocks(p: &Path, opts: &TraceOptions, max: usize) -> (Vec<Sample>, Option<String>) {
+        let mut s = TraceStream::open(p, opts).unwrap();
+        let (mut out, mut block) = (Vec::new(), Vec::new());
+        loop {
+            match s.next_samples(&mut block, max) {
+                Ok(true) => {
+                    assert!(block.len() <= max);
+                    out.extend_from_slice(&block);
+                }
+                Ok(false) => return (out, None),
+                Err(e) => return (out, Some(e.0)),
+            }
+        }
+    }
+
+    /// Blocks of samples hand out the samples and the error of one sample at a time: across
+    /// the decoded blocks of a `.mat` (8192 values), a refused torque or flag in the middle, a
+    /// compressed variable cut short, the ideal channel, a CSV with a bad cell.
+    #[test]
+    fn blocks_of_samples_are_the_samples_one_at_a_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let n = 20_000;
+        let t: Vec<f64> = (0..n).map(|k| (k as f64 * 0.01).sin()).collect();
+        let b: Vec<f64> = (0..n).map(|k| (k % 250 == 0) as u8 as f64).collect();
+        let mut bad_t = t.clone();
+        bad_t[12_345] = f64::NAN;
+        let mut bad_b = b.clone();
+        bad_b[8_192] = 0.5;
+        let cut = {
+            let z = compressed(&mat_bytes(&[("torque", &t)]));
+            let mut cut = z[..128 + 8 + (z.len() - 136) / 2].to_vec();
+            let len = (cut.len() - 136) as u32;
+            cut[132..136].copy_from_slice(&len.to_le_bytes());
+            cut
+        };
+        let files = [
+            (
+                "ok.mat",
+                mat_bytes(&[("torque", &t), ("boundary", &b), ("ideal", &t)]),
+            ),
+            ("no_flags.mat", mat_bytes(&[("torque", &t)])),
+            (
+                "bad_torque.mat",
+                mat_bytes(&[("torque", &bad_t), ("boundary", &b)]),
+            ),
+            (
+                "bad_flag.mat",
+                mat_bytes(&[("torque", &t), ("boundary", &bad_b)]),
+            ),
+            ("nan_no_flags.mat", mat_bytes(&[("torque", &bad_t)])),
+            ("cut.mat", cut),
+            (
+                "z.mat",
+                compressed(&mat_bytes(&[("torque", &t), ("boundary", &b)])),
+            ),
+            (
+                "bad.csv",
+                format!("{}x,0\n", csv_text(&t[..5000], &[false; 5000], &t[..5000])).into_bytes(),
+            ),
+        ];
+        for (name, bytes) in files {
+            let p = write(dir.path(), name, &bytes);
+            for ideal_samples in [0, 100] {
+                let opts = TraceOptions {
+                    ideal_samples,
+                    ..TraceOptions::default()
+                };
+                let one = one_by_one(&p, &opts);
+                if name.starts_with("bad") || name.contains("nan") || name == "cut.mat" {
+                    assert!(one.1.is_some(), "{name}");
+                }
+                for max in [1, 7, 1024, 8192, 50_000] {
+                    assert!(in_blocks(&p, &opts, max) == one, "{name}, {max} at a time");
+                }
+            }
+        }
     }
 
     #[test]
