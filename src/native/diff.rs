@@ -18,9 +18,8 @@ use crate::plan::Plan;
 /// Mirrors the generated `<Prefix>_Diff` block.
 #[derive(Clone, Debug)]
 pub struct Differencer<F: Real> {
-    /// Per term of [`Plan::diff_terms`], i.e. of `Tau[1]` .. `Tau[D]` in order: its magnitude
-    /// as F (None when it is 1) and sign.
-    terms: Vec<(Option<F>, bool)>,
+    /// D.
+    d: usize,
     /// tau(t) .. tau(t - D); `Tau[0]` is the newest.
     pub tau: ShiftRegister<F>,
     /// Samples since the last segment start, saturating at D + 1.
@@ -34,16 +33,18 @@ pub struct Differencer<F: Real> {
 impl<F: Real> Differencer<F> {
     /// A zero-initialised differencer, as a PLC instance starts.
     pub fn new(plan: &Plan) -> Self {
+        let d = plan.d;
+        assert!((1..=MAX_D).contains(&d), "D = {d} outside 1..={MAX_D}");
+        for (k, t) in plan.diff_terms.iter().enumerate() {
+            // The terms `difference::<D>` is compiled with are the plan's.
+            let (c, negative) = term(d, k + 1);
+            assert_eq!(
+                (t.index, t.magnitude, t.negative),
+                (k + 1, (c != 1).then_some(c as i64), negative)
+            );
+        }
         Differencer {
-            terms: plan
-                .diff_terms
-                .iter()
-                .enumerate()
-                .map(|(k, t)| {
-                    assert_eq!(t.index, k + 1, "the terms follow Tau[1] .. Tau[D]");
-                    (t.magnitude.map(|c| F::from_f64(c as f64)), t.negative)
-                })
-                .collect(),
+            d,
             tau: ShiftRegister::new(plan.tau_len),
             run: 0,
             y: F::ZERO,
@@ -52,12 +53,14 @@ impl<F: Real> Differencer<F> {
     }
 
     /// One sample. `boundary` is TRUE on the first sample of a new segment (or buffer).
+    #[inline]
     pub fn step(&mut self, x: F, boundary: bool) {
         self.step_restart(x, boundary, false);
     }
 
     /// One sample with the gate's `restart` input: TRUE when the previous difference was shut
     /// out, so the window restarts at the previous sample (`boundary` takes precedence).
+    #[inline]
     pub fn step_restart(&mut self, x: F, boundary: bool, restart: bool) {
         // Tau[i] := Tau[i - 1], i = D down to 1; Tau[0] := x.
         self.tau.push(x);
@@ -71,21 +74,64 @@ impl<F: Real> Differencer<F> {
         }
         self.valid = self.run == self.tau.len() as i32;
         self.y = if self.valid {
-            // As the ST and C print it: Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] ... + Tau[D].
             let tau = self.tau.words();
-            let mut y = tau[0];
-            for (&(mag, negative), &tau) in self.terms.iter().zip(&tau[1..]) {
-                let t = match mag {
-                    Some(c) => c * tau,
-                    None => tau,
-                };
-                y = if negative { y - t } else { y + t };
+            match self.d {
+                1 => difference::<F, 1>(tau),
+                2 => difference::<F, 2>(tau),
+                3 => difference::<F, 3>(tau),
+                4 => difference::<F, 4>(tau),
+                5 => difference::<F, 5>(tau),
+                6 => difference::<F, 6>(tau),
+                7 => difference::<F, 7>(tau),
+                d => unreachable!("D = {d} (checked in Differencer::new)"),
             }
-            y
         } else {
             F::ZERO
         };
     }
+}
+
+/// The largest D ([`crate::params::DIFF_ORDER`]).
+const MAX_D: usize = 7;
+
+/// Term k of the D-th difference (the factor of `Tau[k]`): C(D, k) and whether it is negative.
+fn term(d: usize, k: usize) -> (u64, bool) {
+    TERMS[d][k]
+}
+
+/// `TERMS[D][k]`: C(D, k) and (-1)^k < 0, for D up to [`MAX_D`], evaluated by the compiler.
+const TERMS: [[(u64, bool); MAX_D + 1]; MAX_D + 1] = {
+    let mut t = [[(0, false); MAX_D + 1]; MAX_D + 1];
+    let mut d = 0;
+    while d <= MAX_D {
+        let mut c = 1u64;
+        let mut k = 0;
+        while k <= d {
+            t[d][k] = (c, k % 2 == 1);
+            c = c * (d - k) as u64 / (k + 1) as u64;
+            k += 1;
+        }
+        d += 1;
+    }
+    t
+};
+
+/// `Tau[0] - 4.0 * Tau[1] + 6.0 * Tau[2] ... + Tau[D]` (D = 4) as the ST and C print it, term by
+/// term in order, a factor of 1 not multiplied; compiled per D, so the terms are constants.
+#[inline(always)]
+fn difference<F: Real, const D: usize>(tau: &[F]) -> F {
+    let tau = &tau[..=D];
+    let mut y = tau[0];
+    for k in 1..=D {
+        let (c, negative) = term(D, k);
+        let t = if c == 1 {
+            tau[k]
+        } else {
+            F::from_f64(c as f64) * tau[k]
+        };
+        y = if negative { y - t } else { y + t };
+    }
+    y
 }
 
 impl<F: Real> Dump for Differencer<F> {
