@@ -280,7 +280,7 @@ impl<F: Real> Wiring<F> {
     }
 
     /// One fast-task cycle: the sampler (banks, fifo); the whole work (inline).
-    #[inline]
+    #[inline(always)]
     fn sample(&mut self, inputs: &MonitorInputs<F>, torque: F, boundary: bool) -> Option<Step> {
         match self {
             Wiring::Banks { buf, sampler, .. } => {
@@ -436,7 +436,7 @@ impl<F: Real> Run<F> {
 
     /// Feeds one sample (one fast-task cycle, and a slow-task call every K samples). False once
     /// the monitor is stuck: feeding more would change nothing ([`Analysis::stalled`]).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, torque: f64, boundary: bool) -> bool {
         if self.stalled.is_some() {
             return false;
@@ -616,7 +616,7 @@ impl Kept {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, s: &Sample) {
         if self.torque.len() < self.limit {
             self.torque.push(s.torque);

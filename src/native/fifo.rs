@@ -102,6 +102,7 @@ pub struct FifoSampler {
 
 impl FifoSampler {
     /// One fast-task cycle.
+    #[inline]
     pub fn step<F: Real>(&mut self, ring: &mut Ring<F>, enable: bool, torque: F, boundary: bool) {
         ring.ticks = if ring.ticks == COUNT_MAX {
             0
@@ -210,6 +211,7 @@ impl<F: Real> Track<F> {
 
     /// One sample. `restart`: the window starts with this sample. `frozen`: the caller's
     /// reference is valid (the gate's scale stops learning; unused without `--gate`).
+    #[inline]
     pub fn sample(&mut self, x: F, boundary: bool, restart: bool, frozen: bool) {
         self.finished = false;
         self.refused = false;
@@ -269,6 +271,7 @@ impl<F: Real> Track<F> {
 
     /// After [`Track::sample`]: a refused sample is `ERR_SAMPLE`, a finished window is
     /// assessed (its result becomes the error code, and a model taken restarts the age).
+    #[inline]
     pub fn report(
         &self,
         assess: &mut Assess<F>,

@@ -64,6 +64,7 @@ impl<F: Real> Oriv<F> {
 
     /// One call: `restart` first resets the whole state; then a valid `y` is pushed into the
     /// history and, once the window is full, one update is made. An invalid y empties the window.
+    #[inline]
     pub fn step(&mut self, restart: bool, y: F, valid: bool) {
         if restart {
             self.restart();

@@ -69,6 +69,7 @@ pub struct Sampler {
 
 impl Sampler {
     /// One fast-task cycle.
+    #[inline]
     pub fn step<F: Real>(&mut self, buf: &mut Buffer<F>, enable: bool, torque: F, boundary: bool) {
         // Every call counts, enabled or not: a stopped machine ages the monitor's model.
         buf.ticks = if buf.ticks == COUNT_MAX {
