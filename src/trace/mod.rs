@@ -636,7 +636,8 @@ mod tests {
 
     /// Blocks of samples hand out the samples and the error of one sample at a time: across
     /// the decoded blocks of a `.mat` (8192 values), a refused torque or flag in the middle, a
-    /// compressed variable cut short, the ideal channel, a CSV with a bad cell.
+    /// compressed variable cut short, the ideal channel; CSVs with a bad cell, with CRLF line
+    /// ends, a quote from one line on and no final line end, with decimal commas.
     #[test]
     fn blocks_of_samples_are_the_samples_one_at_a_time() {
         let dir = tempfile::tempdir().unwrap();
@@ -678,18 +679,31 @@ mod tests {
                 "bad.csv",
                 format!("{}x,0\n", csv_text(&t[..5000], &[false; 5000], &t[..5000])).into_bytes(),
             ),
+            (
+                "quoted_crlf.csv",
+                format!(
+                    "{}\"0.5\",1,0\r\n0.25,0,0",
+                    csv_text(&t[..3000], &[false; 3000], &t[..3000]).replace('\n', "\r\n")
+                )
+                .into_bytes(),
+            ),
+            (
+                "comma.csv",
+                b"torque;boundary\n1,5;0\n-2,25;1\n3;0".to_vec(),
+            ),
         ];
         for (name, bytes) in files {
             let p = write(dir.path(), name, &bytes);
             for ideal_samples in [0, 100] {
                 let opts = TraceOptions {
                     ideal_samples,
+                    decimal_comma: name == "comma.csv",
                     ..TraceOptions::default()
                 };
                 let one = one_by_one(&p, &opts);
-                if name.starts_with("bad") || name.contains("nan") || name == "cut.mat" {
-                    assert!(one.1.is_some(), "{name}");
-                }
+                let refused = name.starts_with("bad") || name.contains("nan") || name == "cut.mat";
+                assert_eq!(one.1.is_some(), refused, "{name}: {:?}", one.1);
+                assert!(one.0.len() >= 3, "{name}");
                 for max in [1, 7, 1024, 8192, 50_000] {
                     assert!(in_blocks(&p, &opts, max) == one, "{name}, {max} at a time");
                 }
