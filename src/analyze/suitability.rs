@@ -309,7 +309,7 @@ fn lane_sums(now: &[f64], lagged: &[f64], mut acc: [f64; LAG_BLOCK]) -> [f64; LA
     for (&a, w) in now.iter().zip(lagged.windows(LAG_BLOCK)) {
         let w: &[f64; LAG_BLOCK] = w.try_into().expect("windows of LAG_BLOCK");
         for j in 0..LAG_BLOCK {
-            acc[j] = acc[j] + a * w[j];
+            acc[j] += a * w[j];
         }
     }
     acc

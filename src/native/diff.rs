@@ -69,10 +69,10 @@ impl<F: Real> Differencer<F> {
         } else if restart {
             // WINDOW >= 2 (D >= 1): the previous sample and this one.
             self.run = 2;
-        } else if self.run < self.tau.len() as i32 {
+        } else if self.run < self.tau.size() as i32 {
             self.run += 1;
         }
-        self.valid = self.run == self.tau.len() as i32;
+        self.valid = self.run == self.tau.size() as i32;
         self.y = if self.valid {
             let tau = self.tau.words();
             match self.d {

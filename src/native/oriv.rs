@@ -73,7 +73,7 @@ impl<F: Real> Oriv<F> {
             self.run = 0;
         } else if !self.fault {
             // History[i] := History[i - 1], i = D + m down to 1; History[0] := y.
-            let w = self.history.len();
+            let w = self.history.size();
             self.history.push(y);
             if self.run < w as i32 {
                 self.run += 1;

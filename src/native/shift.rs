@@ -54,7 +54,7 @@ impl<F: Real> ShiftRegister<F> {
 
     /// The number of words.
     #[inline]
-    pub fn len(&self) -> usize {
+    pub fn size(&self) -> usize {
         self.len
     }
 }
