@@ -280,7 +280,7 @@ impl<F: Real> Wiring<F> {
     }
 
     /// One fast-task cycle: the sampler (banks, fifo); the whole work (inline).
-    #[inline]
+    #[inline(always)]
     fn sample(&mut self, inputs: &MonitorInputs<F>, torque: F, boundary: bool) -> Option<Step> {
         match self {
             Wiring::Banks { buf, sampler, .. } => {
@@ -436,7 +436,7 @@ impl<F: Real> Run<F> {
 
     /// Feeds one sample (one fast-task cycle, and a slow-task call every K samples). False once
     /// the monitor is stuck: feeding more would change nothing ([`Analysis::stalled`]).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, torque: f64, boundary: bool) -> bool {
         if self.stalled.is_some() {
             return false;
@@ -616,7 +616,7 @@ impl Kept {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, s: &Sample) {
         if self.torque.len() < self.limit {
             self.torque.push(s.torque);
@@ -631,6 +631,9 @@ impl Kept {
     }
 }
 
+/// Samples read at a time by [`drive`] (32 KB).
+const BLOCK_SAMPLES: usize = 1024;
+
 /// Streams a trace through a [`Run`] in float type F. The bar is told the bytes consumed.
 fn drive<F: Real>(
     plan: &Plan,
@@ -640,16 +643,17 @@ fn drive<F: Real>(
 ) -> Result<Analysis, TraceError> {
     let mut run = Run::<F>::new(plan);
     let mut reported = 0;
-    while let Some(s) = stream.next_sample()? {
-        kept.push(&s);
-        if !run.push(s.torque, s.boundary) {
-            break;
+    let mut block = Vec::with_capacity(BLOCK_SAMPLES);
+    'read: while stream.next_samples(&mut block, BLOCK_SAMPLES)? {
+        for s in &block {
+            kept.push(s);
+            if !run.push(s.torque, s.boundary) {
+                break 'read;
+            }
         }
-        if run.fed() & 0xFFFF == 0 {
-            let c = stream.consumed();
-            bar.add(c.saturating_sub(reported));
-            reported = c;
-        }
+        let c = stream.consumed();
+        bar.add(c.saturating_sub(reported));
+        reported = c;
     }
     bar.add(stream.file_len().saturating_sub(reported));
     Ok(run.finish())
