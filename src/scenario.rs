@@ -401,15 +401,51 @@ impl<'a> Builder<'a> {
     }
 }
 
-/// The built-in scenarios for a plan: healthy, faulty, and one exercising every exceptional
-/// path (NaN sample, overrun, acknowledge, relearn, external reference, bad threshold, disable).
-/// `buffers` is the number of healthy buffers after learning.
+/// The built-in scenarios for a plan, in order: healthy, faulty, events (every exceptional
+/// path: NaN sample, overrun, acknowledge, relearn, external reference, bad threshold, disable),
+/// faults, hostile, and in fifo starved. `buffers` is the number of healthy buffers after
+/// learning.
 pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>, SimError> {
+    (0..standard_count(plan))
+        .map(|k| standard_one(plan, buffers, seed, k))
+        .collect()
+}
+
+/// How many scenarios [`standard`] has for the plan.
+pub fn standard_count(plan: &Plan) -> usize {
+    if plan.params.buffering() == Buffering::Fifo {
+        6
+    } else {
+        5
+    }
+}
+
+/// The `k`-th scenario of [`standard`], built alone, so a caller can hold one scenario at a
+/// time (memory grows with N times the buffers of one scenario, not of all).
+pub fn standard_one(
+    plan: &Plan,
+    buffers: usize,
+    seed: u64,
+    k: usize,
+) -> Result<Scenario, SimError> {
+    match k {
+        0 => healthy_scenario(plan, buffers, seed),
+        1 => fault_scenario(plan, buffers, seed + 1),
+        2 => events(plan, seed + 2),
+        3 => faults(plan, seed + 3),
+        4 => hostile(plan, seed + 4),
+        5 => starved(plan, seed + 5),
+        _ => panic!("scenario {k} of {}", standard_count(plan)),
+    }
+}
+
+/// R reference buffers and `buffers` healthy ones, plus one of drain time.
+fn healthy_scenario(plan: &Plan, buffers: usize, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     // One buffer of drain time at the end so the last full bank is processed.
     let total = (r + buffers + 1) * n;
-    let mut healthy = signal_config(plan, total, seed, None).generate()?;
+    let mut healthy = signal_config(plan, total, seed, None).generate_measured()?;
     // With the gate: one buffer without boundary flags, so its via-point transients reach the
     // gate; here the first compared buffer (the scale frozen), in the faulty run a learning one.
     transients_for_gate(plan, &mut healthy.torque, &mut healthy.boundary, r + 1);
@@ -420,33 +456,46 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
     }
     let mut b = Builder::new(plan);
     let idle = b.idle_call();
-    let healthy_sc = b
-        .samples(&healthy.torque, &healthy.boundary, MONITOR_EVERY, &idle)
-        .build("healthy");
-    // Each trace is dropped once copied: at most one full trace is alive at a time.
-    drop(healthy);
+    Ok(
+        b.samples(&healthy.torque, &healthy.boundary, MONITOR_EVERY, &idle)
+            .build("healthy"),
+    )
+}
 
-    let mut faulty = signal_config(plan, total, seed + 1, Some(((r + 1) * n, 0.8))).generate()?;
+/// As [`healthy_scenario`], with the fault from the buffer after the reference.
+fn fault_scenario(plan: &Plan, buffers: usize, seed: u64) -> Result<Scenario, SimError> {
+    let n = plan.params.buffer();
+    let r = plan.params.ref_models();
+    // One buffer of drain time at the end so the last full bank is processed.
+    let total = (r + buffers + 1) * n;
+    let mut b = Builder::new(plan);
+    let idle = b.idle_call();
+    let mut faulty =
+        signal_config(plan, total, seed, Some(((r + 1) * n, 0.8))).generate_measured()?;
     transients_for_gate(plan, &mut faulty.torque, &mut faulty.boundary, r - 1);
     if plan.params.gate().is_some() {
         // A standstill first buffer: the gate's warm-up ends on a zero scale and starts again
         // (learning the scale from the signal that follows).
         faulty.torque[..n].fill(0.25);
     }
-    let faulty_sc = b
-        .samples(&faulty.torque, &faulty.boundary, MONITOR_EVERY, &idle)
-        .build("fault");
-    drop(faulty);
+    Ok(
+        b.samples(&faulty.torque, &faulty.boundary, MONITOR_EVERY, &idle)
+            .build("fault"),
+    )
+}
 
-    // Exceptional paths, in order, on a healthy signal.
+/// The exceptional paths, in order, on a healthy signal.
+fn events(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
+    let n = plan.params.buffer();
+    let r = plan.params.ref_models();
+    let idle = Builder::new(plan).idle_call();
     // Segments 0 ..= r + 9 are used one by one below, then the rest after Relearn.
-    let mut ev = signal_config(plan, (r + 13) * n, seed + 2, None).generate()?;
+    let mut ev = signal_config(plan, (r + 13) * n, seed, None).generate_measured()?;
     transients_for_gate(plan, &mut ev.torque, &mut ev.boundary, 1);
-    let (t, f) = (&ev.torque, &ev.boundary);
-    let mut torque = t.clone();
     let nan_at = (r + 1) * n + n / 3;
-    torque[nan_at] = f64::NAN;
-    torque[nan_at + 1] = f64::INFINITY;
+    ev.torque[nan_at] = f64::NAN;
+    ev.torque[nan_at + 1] = f64::INFINITY;
+    let (torque, f) = (&ev.torque, &ev.boundary);
     let mut b = Builder::new(plan);
     let mut call = idle.clone();
     // Learn the reference, with the threshold briefly invalid on the way.
@@ -539,18 +588,7 @@ pub fn standard(plan: &Plan, buffers: usize, seed: u64) -> Result<Vec<Scenario>,
     });
     let rest = (k + 1) * n..torque.len();
     b.samples(&torque[rest.clone()], &f[rest], MONITOR_EVERY, &call);
-    let events = b.build("events");
-    let mut all = vec![
-        healthy_sc,
-        faulty_sc,
-        events,
-        faults(plan, seed + 3)?,
-        hostile(plan, seed + 4)?,
-    ];
-    if plan.params.buffering() == Buffering::Fifo {
-        all.push(starved(plan, seed + 5)?);
-    }
-    Ok(all)
+    Ok(b.build("events"))
 }
 
 /// The fifo mode's own scenario: after a reference is learned, a slow task starved three times
@@ -563,7 +601,7 @@ pub fn starved(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let r = plan.params.ref_models();
     let (k, slice) = (plan.params.fifo(), plan.params.slice());
     let total = (r + 14) * n;
-    let mut sig = signal_config(plan, total, seed, None).generate()?;
+    let mut sig = signal_config(plan, total, seed, None).generate_measured()?;
     // With the gate: the window the first starvation interrupts is transient-rich.
     transients_for_gate(plan, &mut sig.torque, &mut sig.boundary, r + 1);
     let (t, f) = (&sig.torque, &sig.boundary);
@@ -889,7 +927,7 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     let lim = plan.limits;
-    let sig = signal_config(plan, (r + 15) * n, seed, None).generate()?;
+    let sig = signal_config(plan, (r + 15) * n, seed, None).generate_measured()?;
     let (t, f) = (&sig.torque, &sig.boundary);
     let mut b = Builder::new(plan);
     let idle = b.idle_call();
@@ -996,7 +1034,7 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
 pub fn hostile(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
-    let sig = signal_config(plan, (r + 8) * n, seed, None).generate()?;
+    let sig = signal_config(plan, (r + 8) * n, seed, None).generate_measured()?;
     let (t, f) = (&sig.torque, &sig.boundary);
     let mut b = Builder::new(plan);
     let idle = b.idle_call();

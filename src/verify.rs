@@ -13,7 +13,9 @@ use crate::cbuild::{CBuild, CError, CFLAGS, Compiler};
 use crate::emit::st::emit_st;
 use crate::params::Buffering;
 use crate::plan::Plan;
-use crate::scenario::{Call, Calls, Layout, MONITOR_EVERY, Scenario, Wiring, native_run, standard};
+use crate::scenario::{
+    Call, Calls, Layout, MONITOR_EVERY, Scenario, Wiring, native_run, standard_count, standard_one,
+};
 use crate::st::Program;
 use crate::st_exec::{StRun, check_state, compile_st};
 
@@ -246,21 +248,59 @@ pub fn compare(
     scenarios: &[Scenario],
     executors: &[Executor],
 ) -> Result<(Vec<Check>, Vec<(String, Coverage)>), String> {
+    let (checks, covered, _) = compare_each(
+        plan,
+        scenarios.len(),
+        |k| Ok(std::borrow::Cow::Borrowed(&scenarios[k])),
+        executors,
+    )?;
+    Ok((checks, covered))
+}
+
+/// A scenario's name and size, for the report.
+#[derive(Clone, Debug)]
+pub struct Size {
+    /// Name.
+    pub name: String,
+    /// Ticks.
+    pub samples: usize,
+    /// Monitor calls.
+    pub calls: usize,
+}
+
+/// [`compare`] over `count` scenarios that `get` builds when a worker takes them (and drops
+/// after): at most one scenario per worker is alive, so memory does not grow with the number
+/// of scenarios. Also returns each scenario's [`Size`].
+pub fn compare_each<'s>(
+    plan: &Plan,
+    count: usize,
+    get: impl Fn(usize) -> Result<std::borrow::Cow<'s, Scenario>, String> + Sync,
+    executors: &[Executor],
+) -> Result<(Vec<Check>, Vec<(String, Coverage)>, Vec<Size>), String> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    type Outcome = Result<(Vec<Check>, Coverage, Size), String>;
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
-        .min(scenarios.len());
+        .min(count);
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<(Vec<Check>, Coverage), String>>>> =
-        Mutex::new(vec![None; scenarios.len()]);
+    let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; count]);
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(sc) = scenarios.get(k) else { break };
-                    let r = compare_scenario(plan, sc, executors);
+                    if k >= count {
+                        break;
+                    }
+                    let r = get(k).and_then(|sc| {
+                        let size = Size {
+                            name: sc.name.clone(),
+                            samples: sc.len(),
+                            calls: sc.monitor_calls(),
+                        };
+                        compare_scenario(plan, &sc, executors).map(|(c, cov)| (c, cov, size))
+                    });
                     results.lock().expect("no worker panics holding the lock")[k] = Some(r);
                 }
             });
@@ -268,13 +308,14 @@ pub fn compare(
     });
     let mut checks = Vec::new();
     let mut covered = Vec::new();
-    let results = results.into_inner().expect("no worker panicked");
-    for (sc, r) in scenarios.iter().zip(results) {
-        let (c, cov) = r.expect("every scenario was run")?;
+    let mut sizes = Vec::new();
+    for r in results.into_inner().expect("no worker panicked") {
+        let (c, cov, size) = r.expect("every scenario was run")?;
         checks.extend(c);
-        covered.push((sc.name.clone(), cov));
+        covered.push((size.name.clone(), cov));
+        sizes.push(size);
     }
-    Ok((checks, covered))
+    Ok((checks, covered, sizes))
 }
 
 /// The named integer constants of the monitor and its assess block whose names start with
@@ -426,7 +467,7 @@ pub fn report(
     plan: &Plan,
     buffers: usize,
     seed: u64,
-    scenarios: &[Scenario],
+    sizes: &[Size],
     checks: &[Check],
     covered: &[(String, Coverage)],
     notes: &[String],
@@ -449,14 +490,12 @@ pub fn report(
         }
     );
     let _ = writeln!(out, "wiring: {}", wiring_line(plan));
-    let sizes: Vec<String> = scenarios
+    let sizes: Vec<String> = sizes
         .iter()
         .map(|sc| {
             format!(
                 "{} {} samples, {} monitor calls",
-                sc.name,
-                sc.len(),
-                sc.monitor_calls()
+                sc.name, sc.samples, sc.calls
             )
         })
         .collect();
@@ -545,9 +584,18 @@ pub fn run(
     } else {
         notes.push("--no-c: the C target was NOT checked".into());
     }
-    // After the executors, whose one-off checks allocate: peak memory stays low.
-    let scenarios = standard(plan, buffers, seed).map_err(|e| e.to_string())?;
-    let (mut checks, covered) = compare(plan, &scenarios, &executors)?;
+    // Each scenario is built when a worker takes it, after the executors (whose one-off checks
+    // allocate): at most one scenario per worker is alive, so peak memory stays low.
+    let (mut checks, covered, sizes) = compare_each(
+        plan,
+        standard_count(plan),
+        |k| {
+            standard_one(plan, buffers, seed, k)
+                .map(std::borrow::Cow::Owned)
+                .map_err(|e| e.to_string())
+        },
+        &executors,
+    )?;
     if let Some(f) = c_failure {
         checks.push(Check {
             scenario: "all".into(),
@@ -559,6 +607,6 @@ pub fn run(
         });
     }
     Ok(report(
-        plan, buffers, seed, &scenarios, &checks, &covered, &notes,
+        plan, buffers, seed, &sizes, &checks, &covered, &notes,
     ))
 }

@@ -421,7 +421,9 @@ fn stages<F: Real>(o: &Oriv<F>, y: F, plan: &Plan) -> [bool; 9] {
     let dot = |a: &[F], b: &[F]| a.iter().zip(b).fold(F::ZERO, |acc, (x, y)| acc + *x * *y);
     // After the push, History[1 + j] is today's History[j].
     let phi: Vec<F> = (0..n).map(|j| -o.history.words()[j]).collect();
-    let z: Vec<F> = (0..m).map(|k| -o.history.words()[plan.lag - 1 + k]).collect();
+    let z: Vec<F> = (0..m)
+        .map(|k| -o.history.words()[plan.lag - 1 + k])
+        .collect();
     let zz = dot(&z, &z);
     let zr = dot(&z, &o.rho);
     let col = |mat: &[F], rows: usize, j: usize| -> Vec<F> {

@@ -115,6 +115,17 @@ impl TraceConfig {
 
     /// Generates the trace (deterministic in `seed`).
     pub fn generate(&self) -> Result<Trace, SimError> {
+        self.generate_parts(true)
+    }
+
+    /// The same torque and boundary flags as [`TraceConfig::generate`], bit for bit, with
+    /// `ideal` and `noise` left empty: a third of the memory, for callers that need only what
+    /// the drive measures.
+    pub fn generate_measured(&self) -> Result<Trace, SimError> {
+        self.generate_parts(false)
+    }
+
+    fn generate_parts(&self, parts: bool) -> Result<Trace, SimError> {
         self.validate()?;
         let n = self.samples;
         let mut rng = Rng::new(self.seed);
@@ -129,8 +140,8 @@ impl TraceConfig {
         let mut trace = Trace {
             torque: Vec::with_capacity(n),
             boundary: Vec::with_capacity(n),
-            ideal: Vec::with_capacity(n),
-            noise: Vec::with_capacity(n),
+            ideal: Vec::with_capacity(if parts { n } else { 0 }),
+            noise: Vec::with_capacity(if parts { n } else { 0 }),
         };
         let mut prev: Option<(i64, usize)> = None;
         for k in 0..n {
@@ -146,8 +157,10 @@ impl TraceConfig {
                 .boundary
                 .push(prev.is_some_and(|p| p != (c.cycle, c.segment)));
             prev = Some((c.cycle, c.segment));
-            trace.ideal.push(ideal);
-            trace.noise.push(e);
+            if parts {
+                trace.ideal.push(ideal);
+                trace.noise.push(e);
+            }
             trace.torque.push(ideal + e);
         }
         Ok(trace)
