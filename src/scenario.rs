@@ -648,6 +648,19 @@ fn white(count: usize, amplitude: f64, mut state: u64) -> Vec<f64> {
         .collect()
 }
 
+/// C(d, i), as f64.
+fn binomial(d: usize, i: usize) -> f64 {
+    (0..i).fold(1.0, |c, j| c * (d - j) as f64 / (j + 1) as f64)
+}
+
+/// The D-th difference of `tau` at `t` in f64 (exact for the small dyadic spikes the crafted
+/// buffers use): sum over i of (-1)^i C(D, i) tau[t - i].
+fn difference(tau: &[f64], d: usize, t: usize) -> f64 {
+    (0..=d.min(t))
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * binomial(d, i) * tau[t - i])
+        .sum()
+}
+
 /// One buffer whose second ORIV update meets a nearly singular S, refused by the conditioning
 /// check `|S_ij| <= GUARD min(|det S|, 1)` with every |S_ij| within GUARD and det S far from 0.
 /// None when the plan's psi, GUARD and SAMPLE_LIMIT leave no room for it (psi below about
@@ -677,7 +690,7 @@ pub fn singular(plan: &Plan) -> Option<(Vec<f64>, Vec<bool>)> {
     // The difference of a spike at p is (-1)^i C(D, i) g at p + i; at p = last - n - 1 - D it
     // reaches z[k] for i = n - k and never phi (last - 1 .. last - n).
     let p = last - n - 1 - d;
-    let binomial = |i: usize| (0..i).fold(1.0, |c, j| c * (d - j) as f64 / (j + 1) as f64);
+    let binomial = |i: usize| binomial(d, i);
     let sum_sq: f64 = (0..plan.m)
         .filter(|&k| k <= n && n - k <= d)
         .map(|k| binomial(n - k).powi(2))
@@ -714,16 +727,9 @@ pub fn eta_beyond_guard(plan: &Plan) -> Option<(Vec<f64>, Vec<bool>)> {
     }
     tau[last - 1] = h;
     // |z|^2 from the differences at the instrument positions last - D - 1 - k.
-    let diff = |t: usize| -> f64 {
-        let mut c = 1.0;
-        let mut y = 0.0;
-        for i in 0..=d {
-            y += if i % 2 == 0 { c } else { -c } * tau[t - i];
-            c = c * (d - i) as f64 / (i + 1) as f64;
-        }
-        y
-    };
-    let zz: f64 = (0..plan.m).map(|k| diff(last - d - 1 - k).powi(2)).sum();
+    let zz: f64 = (0..plan.m)
+        .map(|k| difference(&tau, d, last - d - 1 - k).powi(2))
+        .sum();
     if h * zz < 2.0 * g_lim || zz > g_lim / 2.0 || plan.params.psi() * h > g_lim {
         return None;
     }
@@ -813,7 +819,7 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
     let seg = d + w;
     let last = seg - 1;
     let p = last - n - 1 - d;
-    let binomial = |i: usize| (0..i).fold(1.0, |c, j| c * (d - j) as f64 / (j + 1) as f64);
+    let binomial = |i: usize| binomial(d, i);
     // The segment's torque: phi = -h e_j (j = 0 or 1), y = y_last, instruments from spike g.
     let segment = |g: f64, j: usize, h: f64, y_last: f64| -> Vec<f64> {
         let mut tau = vec![0.0; seg];
@@ -830,12 +836,9 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
     };
     // z_k = -y(last - D - 1 - k) of that segment (the phi spikes reach z only where D = 1).
     let instruments = |tau: &[f64]| -> Vec<f64> {
-        let diff = |t: usize| -> f64 {
-            (0..=d.min(t))
-                .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * binomial(i) * tau[t - i])
-                .sum()
-        };
-        (0..m).map(|k| -diff(last - d - 1 - k)).collect()
+        (0..m)
+            .map(|k| -difference(tau, d, last - d - 1 - k))
+            .collect()
     };
     let cov = |i: usize, j: usize| format!("Track.Oriv.Cov[{i},{j}]");
     // P = I with the given entries changed.
@@ -1691,7 +1694,7 @@ fn preset_inline<F: Real>(block: &mut Inline<F>, p: &Preset) {
 }
 
 /// Sets `Track.Oriv.Theta[i]`, `Cov[i,j]`, `Rzphi[k,j]` or `Rzy[k]`; false for another path.
-fn preset_oriv<F: Real>(o: &mut Oriv<F>, p: &Preset) -> bool {
+pub fn preset_oriv<F: Real>(o: &mut Oriv<F>, p: &Preset) -> bool {
     let Some(field) = p.path.strip_prefix("Track.Oriv.") else {
         return false;
     };

@@ -13,8 +13,8 @@ use camgen::plan::{
     STATE_MONITORING, STATE_NO_EXCITATION,
 };
 use camgen::scenario::{
-    GuardBreach, GuardCheck, Record, eta_beyond_guard, faults, guard_breaches, guard_preset_tick,
-    run_native_for, singular, standard,
+    GuardBreach, GuardCheck, Preset, PresetValue, Record, eta_beyond_guard, faults, guard_breaches,
+    guard_preset_tick, preset_oriv, run_native_for, singular, standard,
 };
 
 fn params(real: RealKind) -> Params {
@@ -490,21 +490,16 @@ fn design(check: GuardCheck) -> (usize, &'static [usize]) {
 fn breach_run<F: Real>(plan: &Plan, b: &GuardBreach) -> ([bool; 9], Oriv<F>) {
     let mut diff = Differencer::<F>::new(plan);
     let mut oriv = Oriv::<F>::new(plan);
-    let n = plan.n;
     let mut met = None;
     for (i, (&x, &bd)) in b.torque.iter().zip(&b.boundary).enumerate() {
         if i == b.torque.len() / 2 {
             for (path, v) in &b.presets {
-                let f = path.strip_prefix("Track.Oriv.").unwrap();
-                let (name, idx) = f.strip_suffix(']').unwrap().split_once('[').unwrap();
-                let at: Vec<usize> = idx.split(',').map(|k| k.parse().unwrap()).collect();
-                let slot = match name {
-                    "Cov" => &mut oriv.p[at[0] * n + at[1]],
-                    "Theta" => &mut oriv.theta[at[0]],
-                    "Rzy" => &mut oriv.rho[at[0]],
-                    _ => panic!("{path}"),
+                let p = Preset {
+                    path: path.clone(),
+                    value: PresetValue::Real(*v),
+                    at: i,
                 };
-                *slot = F::from_f64(*v);
+                assert!(preset_oriv(&mut oriv, &p), "{path}");
             }
         }
         diff.step(F::from_f64(x), bd || i == 0);
@@ -551,6 +546,39 @@ fn each_guard_breach_fails_its_own_check_first() {
                 fault && updates == 0,
                 "{label} {:?}: a numerical fault",
                 b.check
+            );
+        }
+    }
+}
+
+/// In fifo and inline too, every guard breach is a buffer released with ORIV faulted: the
+/// presets land inside the buffer's window after ORIV's restart (`guard_preset_tick`).
+#[test]
+fn the_guard_breaches_fault_in_fifo_and_inline() {
+    use camgen::params::Buffering;
+    for real in [RealKind::Lreal, RealKind::Real] {
+        for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
+            let plan = Plan::new(
+                &GenArgs {
+                    real: Some(real),
+                    buffer: Some(1000),
+                    buffering: Some(mode),
+                    ..Default::default()
+                }
+                .resolve()
+                .unwrap(),
+            );
+            let rec = run_native_for(&plan, &faults(&plan, 3).unwrap());
+            let faulted = rec
+                .iter()
+                .filter(|r| r.kind == "state" && value(r, "Track.Oriv.Fault") == 1)
+                .count();
+            let crafted = [singular(&plan).is_some(), eta_beyond_guard(&plan).is_some()];
+            let want = 1 + crafted.iter().filter(|&&c| c).count() + guard_breaches(&plan).len();
+            assert!(guard_preset_tick(&plan, 0).is_some());
+            assert_eq!(
+                faulted, want,
+                "{real:?} {mode:?}: buffers with a numerical fault"
             );
         }
     }
