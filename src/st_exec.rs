@@ -220,8 +220,10 @@ impl<'p, 'a> StRun<'p, 'a> {
         layout: &Layout,
     ) -> Result<Self, StError> {
         let mut m = Machine::new(program);
-        // Any IEEE exception (invalid, division by zero, overflow) is a failure of the run.
+        // Any IEEE exception (invalid, division by zero, overflow) is a failure of the run, and
+        // a temporary read before this call wrote it computes garbage.
         m.set_strict(true);
+        m.set_undefined_temps(true);
         let e = |d: crate::st::Diagnostic| StError(d.to_string());
         let inst = Instances::alloc(plan, &mut m)?;
         let mon = inst.monitor;

@@ -557,6 +557,7 @@ pub fn run_unit(plan: &Plan, text: &str) -> Result<Outcome, String> {
     })?;
     let mut m = Machine::new(&program);
     m.set_strict(true);
+    m.set_undefined_temps(true);
     let name = format!("{}_SelfTest", plan.params.name());
     let p = m.alloc(&name).map_err(|d| d.to_string())?;
     let slot = |m: &Machine, path: &str| m.path(p, path).map_err(|d| d.to_string());

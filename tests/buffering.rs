@@ -278,6 +278,7 @@ fn st_matches_native(plan: &Plan, sc: &Scenario) -> usize {
     let program = compile_st(&emit_st(plan).unwrap()).unwrap();
     let mut m = Machine::new(&program);
     m.set_strict(true);
+    m.set_undefined_temps(true);
     let fifo = p.buffering() == Buffering::Fifo;
     let mon = m.alloc(plan.monitor_name()).unwrap();
     let shared = plan.shared_name().map(|n| m.alloc(n).unwrap());

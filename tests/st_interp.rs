@@ -570,6 +570,56 @@ fn fb_state_inputs_keep_values_temps_and_function_locals_reinit() {
     assert_eq!(rd(&m, "s"), Value::LReal(0.0));
 }
 
+/// With undefined temporaries a VAR_TEMP read before the call wrote it is garbage, a
+/// different pattern on alternate calls; one written first computes what IEC initialisation
+/// gives.
+#[test]
+fn undefined_temps_hand_each_call_garbage() {
+    let p = prog(
+        "FUNCTION_BLOCK T
+VAR_OUTPUT Early : LREAL; Early32 : REAL; Flag : BOOL; Count : DINT; Late : LREAL; END_VAR
+VAR_TEMP x : LREAL; y : REAL; b : BOOL; i : DINT; a : ARRAY[0..1] OF LREAL; w : LREAL; END_VAR
+Early := x;
+Early32 := y;
+Flag := b;
+Count := i;
+w := 2.5;
+Late := w + a[0] * 0.0;
+END_FUNCTION_BLOCK
+",
+    );
+    let rd = |m: &Machine, id, n: &str| m.read(m.path(id, n).unwrap());
+    for undefined in [false, true] {
+        let mut m = Machine::new(&p);
+        m.set_undefined_temps(undefined);
+        let t = m.alloc("T").unwrap();
+        let mut flags = Vec::new();
+        for _ in 0..2 {
+            m.call(t, &[]).unwrap();
+            let (Value::LReal(early), Value::Real(early32), Value::LReal(late)) =
+                (rd(&m, t, "Early"), rd(&m, t, "Early32"), rd(&m, t, "Late"))
+            else {
+                panic!("types")
+            };
+            let Value::DInt(count) = rd(&m, t, "Count") else {
+                panic!("DINT")
+            };
+            if undefined {
+                assert!(early.is_nan() && early32.is_nan() && late.is_nan());
+                assert!(count == 90 || count == 37, "{count}");
+            } else {
+                assert_eq!((early, early32, late, count), (0.0, 0.0, 2.5, 0));
+            }
+            flags.push(rd(&m, t, "Flag"));
+        }
+        if undefined {
+            assert_ne!(flags[0], flags[1], "the pattern alternates");
+        } else {
+            assert_eq!(flags, [Value::Bool(false), Value::Bool(false)]);
+        }
+    }
+}
+
 // ---- host API -----------------------------------------------------------------------------------
 
 #[test]

@@ -765,18 +765,28 @@ impl Checker {
             body: Vec::new(),
             temps: temps.clone(),
             temp_image: Vec::new(),
+            temp_garbage: [Vec::new(), Vec::new()],
         });
-        let mut temp_image: Vec<(u32, Vec<u64>)> = Vec::new();
+        // The images of the VAR_TEMP variables, contiguous runs merged: initialised, and the
+        // two garbage patterns.
+        let mut images: [Vec<(u32, Vec<u64>)>; 3] = Default::default();
         for &ti in &temps {
             let v = &self.vars[ti as usize];
-            let mut buf = vec![0u64; self.t.size_of(v.ty) as usize];
-            super::eval::init_region(&self.t, &mut buf, v.ty, 0, v.init.as_ref());
-            match temp_image.last_mut() {
-                Some((off, img)) if *off + img.len() as u32 == v.off => img.extend(buf),
-                _ => temp_image.push((v.off, buf)),
+            for (k, image) in images.iter_mut().enumerate() {
+                let mut buf = vec![0u64; self.t.size_of(v.ty) as usize];
+                super::eval::init_region(&self.t, &mut buf, v.ty, 0, v.init.as_ref());
+                if k > 0 {
+                    super::eval::garbage_region(&self.t, &mut buf, v.ty, 0, k == 2);
+                }
+                match image.last_mut() {
+                    Some((off, img)) if *off + img.len() as u32 == v.off => img.extend(buf),
+                    _ => image.push((v.off, buf)),
+                }
             }
         }
+        let [temp_image, even, odd] = images;
         self.t.pous[id as usize].temp_image = temp_image;
+        self.t.pous[id as usize].temp_garbage = [even, odd];
         let before = self.diags.len();
         let mut body = self.stmts(&pou.body);
         super::unroll::peephole(&mut body);

@@ -270,6 +270,39 @@ fn apply_init(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32, init: &RInit) {
     }
 }
 
+/// Fills the elementary values of a region with garbage (pattern `odd` or the other one), as a
+/// target that leaves VAR_TEMP undefined would hand them to a call: a NaN for REAL and LREAL,
+/// TRUE or FALSE, 90 or 37 for the integers (nonzero, and within every integer type's range).
+/// Enumerations and FB instances keep their initial values.
+pub(crate) fn garbage_region(t: &Tables, mem: &mut [u64], ty: Ty, addr: u32, odd: bool) {
+    let a = addr as usize;
+    match ty {
+        Ty::Elem(e) => {
+            mem[a] = match e {
+                ElemTy::Bool => odd as u64,
+                ElemTy::Real => 0x7FC0_5A5A | (odd as u64) << 4,
+                ElemTy::LReal => 0x7FF8_5A5A_5A5A_5A5A | (odd as u64) << 4,
+                ElemTy::Enum(_) => mem[a],
+                _ if odd => 37,
+                _ => 90,
+            }
+        }
+        Ty::Struct(s) => {
+            for f in &t.structs[s as usize].fields {
+                garbage_region(t, mem, f.ty, addr + f.off, odd);
+            }
+        }
+        Ty::Array(i) => {
+            let def = &t.arrays[i as usize];
+            let n = def.size / def.elem_size.max(1);
+            for k in 0..n {
+                garbage_region(t, mem, def.elem, addr + k * def.elem_size, odd);
+            }
+        }
+        Ty::Fb(_) => {}
+    }
+}
+
 /// The IEEE exception state of a machine.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct FpState {
@@ -279,6 +312,10 @@ pub(crate) struct FpState {
     pub strict: bool,
     /// The first exception since the last clear, named like a strict-mode trap.
     pub first: Option<Box<Trap>>,
+    /// VAR_TEMP start every call with garbage ([`super::Machine::set_undefined_temps`]).
+    pub undefined_temps: bool,
+    /// Calls so far, whose parity picks the garbage pattern.
+    pub calls: u64,
 }
 
 pub(crate) struct Exec<'a> {
@@ -900,7 +937,13 @@ impl Exec<'_> {
     }
 
     pub fn run_pou(&mut self, pd: &PouDef, fbase: u32) -> R<()> {
-        for (off, img) in &pd.temp_image {
+        let image = if self.fp.undefined_temps {
+            self.fp.calls += 1;
+            &pd.temp_garbage[(self.fp.calls % 2) as usize]
+        } else {
+            &pd.temp_image
+        };
+        for (off, img) in image {
             let a = (fbase + off) as usize;
             self.mem[a..a + img.len()].copy_from_slice(img);
         }

@@ -212,6 +212,9 @@ pub struct PouDef {
     /// The initial image of the VAR_TEMP variables: (frame offset, slots), contiguous runs
     /// merged, copied in on every call.
     pub temp_image: Vec<(u32, Vec<u64>)>,
+    /// The same runs filled with garbage, two patterns for alternate calls, copied in instead
+    /// of `temp_image` when temporaries are undefined ([`super::Machine::set_undefined_temps`]).
+    pub temp_garbage: [Vec<(u32, Vec<u64>)>; 2],
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -309,6 +309,16 @@ impl<'p> Machine<'p> {
         self.fp.strict = strict;
     }
 
+    /// Undefined temporaries: every call of a POU starts its VAR_TEMP with garbage (a NaN in
+    /// every REAL and LREAL, TRUE or FALSE, 90 or 37 in the integers, the pattern alternating
+    /// from call to call) instead of their initial values. IEC initialises them on every call,
+    /// but a Siemens block with standard access leaves them undefined, and on any target a
+    /// value left from an earlier call is not there to rely on; code that writes every
+    /// temporary before it reads it computes the same with and without this.
+    pub fn set_undefined_temps(&mut self, undefined: bool) {
+        self.fp.undefined_temps = undefined;
+    }
+
     pub fn is_strict(&self) -> bool {
         self.fp.strict
     }
