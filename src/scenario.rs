@@ -489,8 +489,8 @@ fn events(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     let idle = Builder::new(plan).idle_call();
-    // Segments 0 ..= r + 9 are used one by one below, then the rest after Relearn.
-    let mut ev = signal_config(plan, (r + 13) * n, seed, None).generate_measured()?;
+    // Segments 0 ..= r + 10 are used one by one below, then the rest after Relearn.
+    let mut ev = signal_config(plan, (r + 14) * n, seed, None).generate_measured()?;
     transients_for_gate(plan, &mut ev.torque, &mut ev.boundary, 1);
     let nan_at = (r + 1) * n + n / 3;
     ev.torque[nan_at] = f64::NAN;
@@ -520,6 +520,10 @@ fn events(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let s = k * n..(k + 2) * n;
     b.samples(&torque[s.clone()], &f[s], 0, &call);
     k += 2;
+    // Both banks full: the next samples are dropped, one overrun. The sampler disabled for a
+    // few ticks ends that overrun, so the drops after it are a second one.
+    b.constant(5, 0.0, true, 0, &call);
+    b.constant(3, 0.0, false, 0, &call);
     // Disable and enable again mid-buffer.
     let s = seg(k);
     b.samples(
@@ -538,6 +542,16 @@ fn events(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
         MONITOR_EVERY,
         &call,
     );
+    k += 1;
+    // Acknowledge held TRUE while a fault latches: only a rising edge acknowledges, so the
+    // fault stays latched (the buffer below acknowledges it).
+    let held = MonitorCall {
+        acknowledge: true,
+        threshold: 1e-9,
+        ..idle.clone()
+    };
+    let s = seg(k);
+    b.samples(&torque[s.clone()], &f[s], MONITOR_EVERY, &held);
     k += 1;
     // A low threshold latches the fault; acknowledge clears it.
     call.threshold = 1e-9;
@@ -922,15 +936,15 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
 /// refused (the learning sums preset implausibly), learning, monitoring, standstill (no
 /// excitation) and back, a nearly singular S ([`singular`]), eta beyond GUARD
 /// ([`eta_beyond_guard`]), each inner GUARD check of ORIV ([`guard_breaches`]), no updates, a
-/// numerical fault, an
-/// out-of-range sample, a bad threshold and disabling while it is set, a refused and a good
-/// loaded reference, staleness, an overrun; the counters preset near COUNT_MAX so that every
+/// numerical fault, an out-of-range sample, a bad threshold and disabling while it is set, a
+/// refused and a good loaded reference and disabling after the refusal, staleness, an overrun,
+/// a reference loaded while learning; the counters preset near COUNT_MAX so that every
 /// saturation is reached.
 pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     let lim = plan.limits;
-    let sig = signal_config(plan, (r + 15) * n, seed, None).generate_measured()?;
+    let sig = signal_config(plan, (r + 16) * n, seed, None).generate_measured()?;
     let (t, f) = (&sig.torque, &sig.boundary);
     let mut b = Builder::new(plan);
     let idle = b.idle_call();
@@ -1015,10 +1029,22 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     refused.ext_reference = (0..plan.n).map(|_| f64::NAN).collect();
     healthy(&mut b, take(1), MONITOR_EVERY, &idle);
     b.then_call(refused.clone());
+    // Disabled for one tick (the sampler too, at a bank's start: nothing is lost): disabling
+    // clears the ERR_REFERENCE, so enabled again there is no error before the next window ends.
+    b.constant(
+        1,
+        0.0,
+        false,
+        1,
+        &MonitorCall {
+            enable: false,
+            ..idle.clone()
+        },
+    );
     let mut good = refused;
     good.ext_reference = (0..plan.n).map(|i| 0.5 - 0.1 * i as f64).collect();
     healthy(&mut b, take(1), MONITOR_EVERY, &idle);
-    b.then_call(good);
+    b.then_call(good.clone());
     // The sampler stopped for longer than STALE_AGE: Valid goes FALSE, Age saturates never.
     b.constant(lim.stale_age as usize + n, 0.0, false, MONITOR_EVERY, &idle);
     b.then_call(MonitorCall {
@@ -1028,6 +1054,14 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     // The slow task starved for two buffers: drops, and the counters saturate.
     healthy(&mut b, take(2), 0, &idle);
     healthy(&mut b, take(3), MONITOR_EVERY, &idle);
+    // A reference loaded while learning (after a relearn) is compared with at once.
+    b.then_call(MonitorCall {
+        relearn: true,
+        ..idle.clone()
+    });
+    healthy(&mut b, take(1), MONITOR_EVERY, &idle);
+    b.then_call(good);
+    healthy(&mut b, take(1), MONITOR_EVERY, &idle);
     Ok(b.build("faults"))
 }
 

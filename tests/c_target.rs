@@ -157,7 +157,8 @@ fn events_scenario_exercises_the_error_paths() {
     }
     assert!(seen("State", STATE_MONITORING as u64));
     assert!(seen("Fault", 1));
-    assert!(seen("Overruns", 1));
+    // Two overruns: the sampler disabled between two runs of drops ends the first.
+    assert!(seen("Overruns", 2));
 }
 
 /// The emitted files of the golden configurations (default N, S, R) are reviewed as snapshots.
