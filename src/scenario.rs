@@ -8,7 +8,7 @@
 
 use crate::native::{
     Assess, Buffer, Dump, FifoMonitor, FifoSampler, Inline, Monitor, MonitorInputs, Oriv, Real,
-    Ring, Sampler,
+    Ring, Sampler, Track,
 };
 use crate::params::{Buffering, RealKind};
 use crate::plan::Plan;
@@ -777,6 +777,26 @@ pub fn guard_preset_tick(plan: &Plan, start: usize) -> Option<usize> {
     }
 }
 
+/// A buffer whose model lies far from a small reference, so that every index, the NRMSE and
+/// the energy saturate at INDEX_LIMIT: a boundary on every sample (no valid difference, so no
+/// update changes ORIV's state), and presets, to be set inside the buffer's window after ORIV's
+/// restart, of theta = 1e4 (one update made) and of an energy sum of 1.0 over one term. Against
+/// the reference `SATURATING_REFERENCE` (every coefficient 2e-3, energy 1e-7): |delta_i| =
+/// 1e4 > INDEX_LIMIT |a_i| = 2e3, NRMSE^2 = 2.5e13 > INDEX_LIMIT^2 and energy 1e7 > INDEX_LIMIT.
+pub fn saturating_model(plan: &Plan) -> (Vec<f64>, Vec<bool>, Vec<(String, PresetValue)>) {
+    let len = plan.params.buffer();
+    let mut presets: Vec<(String, PresetValue)> = (0..plan.n)
+        .map(|i| (format!("Track.Oriv.Theta[{i}]"), PresetValue::Real(1e4)))
+        .collect();
+    presets.push(("Track.Oriv.Updates".into(), PresetValue::Udint(1)));
+    presets.push(("Track.SumSq".into(), PresetValue::Real(1.0)));
+    presets.push(("Track.Terms".into(), PresetValue::Dint(1)));
+    (vec![0.0; len], vec![true; len], presets)
+}
+
+/// The loaded reference [`saturating_model`] is compared with: (coefficient, energy).
+pub const SATURATING_REFERENCE: (f64, f64) = (2e-3, 1e-7);
+
 /// ORIV's checks that [`guard_breaches`] trips, in the order of an update (SPEC.md section 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GuardCheck {
@@ -944,7 +964,7 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     let lim = plan.limits;
-    let sig = signal_config(plan, (r + 16) * n, seed, None).generate_measured()?;
+    let sig = signal_config(plan, (r + 17) * n, seed, None).generate_measured()?;
     let (t, f) = (&sig.torque, &sig.boundary);
     let mut b = Builder::new(plan);
     let idle = b.idle_call();
@@ -1045,7 +1065,9 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     good.ext_reference = (0..plan.n).map(|i| 0.5 - 0.1 * i as f64).collect();
     healthy(&mut b, take(1), MONITOR_EVERY, &idle);
     b.then_call(good.clone());
-    // The sampler stopped for longer than STALE_AGE: Valid goes FALSE, Age saturates never.
+    // The sampler stopped for longer than STALE_AGE: Valid goes FALSE; Age, preset near
+    // COUNT_MAX, saturates.
+    b.preset("Age", PresetValue::Udint(max - 5));
     b.constant(lim.stale_age as usize + n, 0.0, false, MONITOR_EVERY, &idle);
     b.then_call(MonitorCall {
         relearn: true,
@@ -1060,8 +1082,26 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
         ..idle.clone()
     });
     healthy(&mut b, take(1), MONITOR_EVERY, &idle);
-    b.then_call(good);
+    b.then_call(good.clone());
     healthy(&mut b, take(1), MONITOR_EVERY, &idle);
+    // A model far from a small reference: the indices, the NRMSE and the energy saturate.
+    let (coef, energy) = SATURATING_REFERENCE;
+    b.then_call(MonitorCall {
+        ext_reference: vec![coef; plan.n],
+        ext_energy: energy,
+        ..good
+    });
+    // The drops of the starved stretch moved the window against the ticks: one tick with the
+    // sampler disabled starts the next window at the next sample in every mode.
+    b.constant(1, 0.0, false, MONITOR_EVERY, &idle);
+    if let Some(at) = guard_preset_tick(plan, b.len()) {
+        let (torque, boundary, presets) = saturating_model(plan);
+        for (path, v) in presets {
+            b.preset_at(at, &path, v);
+        }
+        b.samples(&torque, &boundary, MONITOR_EVERY, &idle);
+        healthy(&mut b, take(1), MONITOR_EVERY, &idle);
+    }
     Ok(b.build("faults"))
 }
 
@@ -1670,7 +1710,7 @@ fn preset_dint(p: &Preset) -> i32 {
 /// Applies a preset to the native state. The scenarios preset counters, the learning sums and
 /// ORIV's state; any other path is a bug in a scenario definition.
 fn preset_native<F: Real>(monitor: &mut Monitor<F>, buf: &mut Buffer<F>, p: &Preset) {
-    if preset_oriv(&mut monitor.track.oriv, p) {
+    if preset_track(&mut monitor.track, p) {
         return;
     }
     match p.path.as_str() {
@@ -1701,7 +1741,7 @@ pub fn preset_path(plan: &Plan, path: &str) -> Option<String> {
 
 /// The fifo mode's equivalent of a preset: the buffer's counters are the ring's.
 fn preset_fifo<F: Real>(monitor: &mut FifoMonitor<F>, ring: &mut Ring<F>, p: &Preset) {
-    if preset_oriv(&mut monitor.track.oriv, p) {
+    if preset_track(&mut monitor.track, p) {
         return;
     }
     match p.path.as_str() {
@@ -1717,7 +1757,7 @@ fn preset_fifo<F: Real>(monitor: &mut FifoMonitor<F>, ring: &mut Ring<F>, p: &Pr
 /// The inline mode's equivalent of a preset: it has no buffer and no tick counter (it drops
 /// nothing and counts its own calls), so those presets have nothing to set.
 fn preset_inline<F: Real>(block: &mut Inline<F>, p: &Preset) {
-    if preset_oriv(&mut block.track.oriv, p) {
+    if preset_track(&mut block.track, p) {
         return;
     }
     match p.path.as_str() {
@@ -1725,6 +1765,18 @@ fn preset_inline<F: Real>(block: &mut Inline<F>, p: &Preset) {
         "LastTicks" | "Buf.Overruns" | "Buf.Dropped" | "Buf.Ticks" => {}
         _ => preset_assess(&mut block.assess, p),
     }
+}
+
+/// Sets `Track.SumSq`, `Track.Terms`, `Track.Oriv.Updates` or one of [`preset_oriv`]'s words;
+/// false for another path.
+fn preset_track<F: Real>(t: &mut Track<F>, p: &Preset) -> bool {
+    match p.path.as_str() {
+        "Track.SumSq" => t.sum_sq = preset_real(p),
+        "Track.Terms" => t.terms = preset_dint(p),
+        "Track.Oriv.Updates" => t.oriv.updates = preset_udint(p),
+        _ => return preset_oriv(&mut t.oriv, p),
+    }
+    true
 }
 
 /// Sets `Track.Oriv.Theta[i]`, `Cov[i,j]`, `Rzphi[k,j]` or `Rzy[k]`; false for another path.

@@ -7,7 +7,7 @@ mod common;
 use std::collections::BTreeSet;
 
 use camgen::native::{Differencer, Oriv, Real};
-use camgen::params::{GenArgs, Params, RealKind};
+use camgen::params::{Buffering, GenArgs, Params, RealKind};
 use camgen::plan::{
     ERR_NONE, ERR_NUMERIC, ERR_REFERENCE, ERROR_CODES, Plan, STATE_DISABLED, STATE_LEARNING,
     STATE_MONITORING, STATE_NO_EXCITATION,
@@ -105,6 +105,44 @@ fn faults_scenario_reaches_every_error_and_state() {
             .position(|r| value(r, "ReferenceValid") == 1)
             .unwrap();
         assert!(first_ref_error < learned);
+    }
+}
+
+/// The faults scenario's saturations in every buffering mode: Age (preset near COUNT_MAX while
+/// the sampler is stopped) and, for the model far from a small reference, every index, the
+/// NRMSE and the energy at INDEX_LIMIT in one output record.
+#[test]
+fn the_faults_scenario_saturates_age_indices_nrmse_and_energy_in_every_mode() {
+    for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
+        for real in [RealKind::Lreal, RealKind::Real] {
+            let plan = Plan::new(
+                &GenArgs {
+                    real: Some(real),
+                    buffering: Some(mode),
+                    ..Default::default()
+                }
+                .resolve()
+                .unwrap(),
+            );
+            let rec = run_native_for(&plan, &faults(&plan, 1).unwrap());
+            assert!(
+                outputs(&rec).any(|r| value(r, "Age") == u32::MAX as u64),
+                "{mode:?} {real:?}: Age saturates"
+            );
+            let limit = plan.limits.index;
+            let at_limit = |r: &Record, path: &str| {
+                reals(r, real).iter().any(|(p, x)| p == path && *x == limit)
+            };
+            let saturated = outputs(&rec).any(|r| {
+                (0..plan.n).all(|i| at_limit(r, &format!("Indices[{i}]")))
+                    && at_limit(r, "Nrmse")
+                    && at_limit(r, "Energy")
+            });
+            assert!(
+                saturated,
+                "{mode:?} {real:?}: indices, NRMSE and energy saturate"
+            );
+        }
     }
 }
 
