@@ -958,13 +958,14 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
 /// ([`eta_beyond_guard`]), each inner GUARD check of ORIV ([`guard_breaches`]), no updates, a
 /// numerical fault, an out-of-range sample, a bad threshold and disabling while it is set, a
 /// refused and a good loaded reference and disabling after the refusal, staleness, an overrun,
-/// a reference loaded while learning; the counters preset near COUNT_MAX so that every
-/// saturation is reached.
+/// a reference loaded while learning, a model far from a small reference (every index, the
+/// NRMSE and the energy saturate), the sampler disabled mid-buffer; the counters and Age preset
+/// near COUNT_MAX so that every saturation is reached.
 pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let n = plan.params.buffer();
     let r = plan.params.ref_models();
     let lim = plan.limits;
-    let sig = signal_config(plan, (r + 17) * n, seed, None).generate_measured()?;
+    let sig = signal_config(plan, (r + 19) * n, seed, None).generate_measured()?;
     let (t, f) = (&sig.torque, &sig.boundary);
     let mut b = Builder::new(plan);
     let idle = b.idle_call();
@@ -1102,6 +1103,13 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
         b.samples(&torque, &boundary, MONITOR_EVERY, &idle);
         healthy(&mut b, take(1), MONITOR_EVERY, &idle);
     }
+    // The sampler disabled mid-buffer: banks restart the bank at its first sample, fifo and
+    // inline restart the window at the next sample.
+    let s = take(2);
+    let half = s.start + n / 2;
+    healthy(&mut b, s.start..half, MONITOR_EVERY, &idle);
+    b.constant(2, 0.0, false, MONITOR_EVERY, &idle);
+    healthy(&mut b, half..s.end, MONITOR_EVERY, &idle);
     Ok(b.build("faults"))
 }
 
