@@ -480,7 +480,7 @@ pub fn report(
     );
     let _ = writeln!(
         out,
-        "scenarios: healthy and fault ({} reference + {buffers} buffers of {}), events (NaN and infinite samples, overrun, disable, acknowledge, external and invalid reference, relearn, bad threshold), faults (every ErrorID and State: refused learned reference, standstill, no updates, a numerical fault at each of ORIV's checks, out-of-range sample, staleness, saturated counters), hostile (NaN, infinite, huge and subnormal samples, thresholds and references){}; seed {seed}",
+        "scenarios: healthy and fault ({} reference + {buffers} buffers of {}), events (NaN and infinite samples, overrun, disable, acknowledge, external and invalid reference, relearn, bad threshold), faults (every ErrorID and State: refused learned reference, standstill, no updates, a numerical fault at each of ORIV's checks, out-of-range sample, disabling with an error set, staleness, saturated counters, Age, indices, NRMSE and energy), hostile (NaN, infinite, huge and subnormal samples, thresholds and references){}; seed {seed}",
         plan.params.ref_models(),
         plan.params.buffer(),
         if plan.params.buffering() == Buffering::Fifo {
