@@ -1030,7 +1030,20 @@ pub fn faults(plan: &Plan, seed: u64) -> Result<Scenario, SimError> {
     let s = take(1);
     let mut over = t[s.clone()].to_vec();
     over[n / 2] = 2.0 * lim.sample;
-    b.samples(&over, &f[s], MONITOR_EVERY, &idle);
+    // The monitor disabled for one call soon after that sample: where it was read already
+    // (fifo, inline), disabling clears its ERR_SAMPLE before the window ends.
+    let cut = n / 2 + 2 * MONITOR_EVERY;
+    b.samples(
+        &over[..cut],
+        &f[s.start..s.start + cut],
+        MONITOR_EVERY,
+        &idle,
+    );
+    b.then_call(MonitorCall {
+        enable: false,
+        ..idle.clone()
+    });
+    b.samples(&over[cut..], &f[s.start + cut..s.end], MONITOR_EVERY, &idle);
     // A NaN threshold pauses processing; disabling clears the error; enabled again it recovers.
     let bad_threshold = MonitorCall {
         threshold: f64::NAN,
