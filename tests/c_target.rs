@@ -137,6 +137,18 @@ fn sanitizers_run_fault_and_events_clean() {
     }
 }
 
+/// Every AR order 1..=8 and every difference order 1..=7 (`common::every_order`), the healthy
+/// and fault scenarios, native vs compiled C.
+#[test]
+fn every_order_and_difference_order_bit_exact() {
+    for real in [RealKind::Lreal, RealKind::Real] {
+        for p in common::every_order(real) {
+            let values = compare(&p, &build(&p, false), 2, Some(&["healthy", "fault"]));
+            assert!(values > 1000, "n={} D={}: too little compared", p.n, p.d);
+        }
+    }
+}
+
 /// The events scenario reaches the exceptional paths the bit-exact comparison is meant to cover.
 #[test]
 fn events_scenario_exercises_the_error_paths() {

@@ -36,6 +36,37 @@ fn grid_lreal_and_real_all_scenarios() {
     }
 }
 
+/// Every AR order 1..=8 and every difference order 1..=7 (`common::every_order`), the healthy
+/// and fault scenarios, native vs strict ST.
+#[test]
+fn every_order_and_difference_order_healthy_and_fault() {
+    for real in [RealKind::Lreal, RealKind::Real] {
+        for plan in common::every_order(real) {
+            let text = emit_st(&plan).unwrap();
+            for sc in standard(&plan, 2, 3).unwrap() {
+                if !["healthy", "fault"].contains(&sc.name.as_str()) {
+                    continue;
+                }
+                let native = run_native_for(&plan, &sc);
+                let st =
+                    run_st(&plan, &text, &sc).unwrap_or_else(|e| panic!("{}: {}", sc.name, e.0));
+                if let Some(m) = first_mismatch(&native, &st, "ST") {
+                    panic!(
+                        "{} ({}): {m}",
+                        sc.name,
+                        camgen::emit::st::command_line(&plan)
+                    );
+                }
+                assert!(
+                    count_values(&native) > 1000,
+                    "{}: too little compared",
+                    sc.name
+                );
+            }
+        }
+    }
+}
+
 /// CONFIRM = 2: a fault latches only after two faulty models in a row, so the confirm counter
 /// (and what Acknowledge does to it) reaches the outputs; every scenario, native vs strict ST.
 #[test]

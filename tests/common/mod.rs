@@ -123,6 +123,31 @@ pub fn assert_gate_bit_exact(plan: &Plan, executor: camgen::verify::Executor) ->
 }
 
 /// [`small`] with the transient gate at `g` (`--gate G`).
+/// One small plan per AR order 1..=8 (q = n, D = 4) and per difference order D = 1..=7
+/// (n = 2, q = 2): the native blocks are compiled per n and per D, so each of these is its own
+/// code, and the GRID covers only some of them.
+pub fn every_order(real: RealKind) -> Vec<Plan> {
+    let plan = |n: i64, d: i64| {
+        Plan::new(
+            &GenArgs {
+                order: Some(n),
+                q: Some(n),
+                diff_order: Some(d),
+                real: Some(real),
+                buffer: Some(400),
+                slice: Some(64),
+                ref_models: Some(3),
+                ..Default::default()
+            }
+            .resolve()
+            .unwrap(),
+        )
+    };
+    let orders = (1..=8).map(|n| plan(n, 4));
+    let diffs = (1..=7).filter(|&d| d != 4).map(|d| plan(2, d));
+    orders.chain(diffs).collect()
+}
+
 pub fn small_gated(n: i64, q: i64, d: i64, real: RealKind, g: f64) -> Plan {
     let args = GenArgs {
         gate: Some(g),
