@@ -149,6 +149,24 @@ fn every_order_and_difference_order_bit_exact() {
     }
 }
 
+/// The fifo and inline C (blocks.c with fifo_in.c and fifo_out.c) against native on every
+/// standard scenario of their mode (fifo adds `starved`), LREAL and REAL, small buffers: the
+/// `modes` tests compare them too, through bigger runs; this one takes seconds, so the mutation
+/// check runs it first.
+#[test]
+fn fifo_and_inline_bit_exact() {
+    for mode in [Buffering::Fifo, Buffering::Inline] {
+        for real in [RealKind::Lreal, RealKind::Real] {
+            let p = plan(GenArgs {
+                buffering: Some(mode),
+                ..small(2, 6, 4, real).params.args()
+            });
+            let values = compare(&p, &build(&p, false), 3, None);
+            eprintln!("{mode:?} {real:?}: {values} values bit-exact");
+        }
+    }
+}
+
 /// The events scenario reaches the exceptional paths the bit-exact comparison is meant to cover.
 #[test]
 fn events_scenario_exercises_the_error_paths() {
