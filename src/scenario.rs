@@ -704,10 +704,9 @@ pub fn singular(plan: &Plan) -> Option<(Vec<f64>, Vec<bool>)> {
     // The difference of a spike at p is (-1)^i C(D, i) g at p + i; at p = last - n - 1 - D it
     // reaches z[k] for i = n - k and never phi (last - 1 .. last - n).
     let p = last - n - 1 - d;
-    let binomial = |i: usize| binomial(d, i);
     let sum_sq: f64 = (0..plan.m)
         .filter(|&k| k <= n && n - k <= d)
-        .map(|k| binomial(n - k).powi(2))
+        .map(|k| binomial(d, n - k).powi(2))
         .sum();
     let g = A * (T / (g_lim * sum_sq)).sqrt();
     let mut torque = vec![0.0; plan.params.buffer()];
@@ -853,7 +852,6 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
     let seg = d + w;
     let last = seg - 1;
     let p = last - n - 1 - d;
-    let binomial = |i: usize| binomial(d, i);
     // The segment's torque: phi = -h e_j (j = 0 or 1), y = y_last, instruments from spike g.
     let segment = |g: f64, j: usize, h: f64, y_last: f64| -> Vec<f64> {
         let mut tau = vec![0.0; seg];
@@ -864,7 +862,7 @@ pub fn guard_breaches(plan: &Plan) -> Vec<GuardBreach> {
         } else {
             tau[last - 2] = h;
             tau[last - 1] = d as f64 * h;
-            tau[last] = (d * d) as f64 * h - binomial(2) * h + y_last;
+            tau[last] = (d * d) as f64 * h - binomial(d, 2) * h + y_last;
         }
         tau
     };

@@ -26,6 +26,22 @@ fn params(real: RealKind) -> Params {
     .unwrap()
 }
 
+const MODES: [Buffering; 3] = [Buffering::Banks, Buffering::Fifo, Buffering::Inline];
+
+/// The defaults in `mode` and `real`, with `buffer` samples a buffer when given.
+fn mode_plan(mode: Buffering, real: RealKind, buffer: Option<i64>) -> Plan {
+    Plan::new(
+        &GenArgs {
+            real: Some(real),
+            buffering: Some(mode),
+            buffer,
+            ..Default::default()
+        }
+        .resolve()
+        .unwrap(),
+    )
+}
+
 fn value(r: &Record, path: &str) -> u64 {
     r.values
         .iter()
@@ -113,17 +129,9 @@ fn faults_scenario_reaches_every_error_and_state() {
 /// NRMSE and the energy at INDEX_LIMIT in one output record.
 #[test]
 fn the_faults_scenario_saturates_age_indices_nrmse_and_energy_in_every_mode() {
-    for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
+    for mode in MODES {
         for real in [RealKind::Lreal, RealKind::Real] {
-            let plan = Plan::new(
-                &GenArgs {
-                    real: Some(real),
-                    buffering: Some(mode),
-                    ..Default::default()
-                }
-                .resolve()
-                .unwrap(),
-            );
+            let plan = mode_plan(mode, real, None);
             let rec = run_native_for(&plan, &faults(&plan, 1).unwrap());
             assert!(
                 outputs(&rec).any(|r| value(r, "Age") == u32::MAX as u64),
@@ -589,23 +597,13 @@ fn each_guard_breach_fails_its_own_check_first() {
     }
 }
 
-/// In fifo and inline too, every guard breach is a buffer released with ORIV faulted: the
+/// In every mode (banks, fifo and inline), every guard breach is a buffer released with ORIV faulted: the
 /// presets land inside the buffer's window after ORIV's restart (`guard_preset_tick`).
 #[test]
 fn the_guard_breaches_fault_in_fifo_and_inline() {
-    use camgen::params::Buffering;
     for real in [RealKind::Lreal, RealKind::Real] {
-        for mode in [Buffering::Banks, Buffering::Fifo, Buffering::Inline] {
-            let plan = Plan::new(
-                &GenArgs {
-                    real: Some(real),
-                    buffer: Some(1000),
-                    buffering: Some(mode),
-                    ..Default::default()
-                }
-                .resolve()
-                .unwrap(),
-            );
+        for mode in MODES {
+            let plan = mode_plan(mode, real, Some(1000));
             let rec = run_native_for(&plan, &faults(&plan, 3).unwrap());
             let faulted = rec
                 .iter()

@@ -9,9 +9,26 @@ use camgen::scenario::{Record, count_values, first_mismatch, run_native_for, sta
 use camgen::st_exec::run_st;
 
 fn assert_bit_exact(plan: &Plan, buffers: usize, seed: u64) -> usize {
+    bit_exact_values(plan, buffers, seed, None)
+        .iter()
+        .map(|(_, v)| v)
+        .sum()
+}
+
+/// Runs the standard scenarios (those named in `only`, or all) natively and in strict ST,
+/// panics at the first value that differs, and returns each scenario's count of values compared.
+fn bit_exact_values(
+    plan: &Plan,
+    buffers: usize,
+    seed: u64,
+    only: Option<&[&str]>,
+) -> Vec<(String, usize)> {
     let text = emit_st(plan).unwrap();
-    let mut values = 0;
+    let mut values = Vec::new();
     for sc in standard(plan, buffers, seed).unwrap() {
+        if only.is_some_and(|names| !names.contains(&sc.name.as_str())) {
+            continue;
+        }
         let native = run_native_for(plan, &sc);
         let st = run_st(plan, &text, &sc).unwrap_or_else(|e| panic!("{}: {}", sc.name, e.0));
         if let Some(m) = first_mismatch(&native, &st, "ST") {
@@ -21,7 +38,7 @@ fn assert_bit_exact(plan: &Plan, buffers: usize, seed: u64) -> usize {
                 camgen::emit::st::command_line(plan)
             );
         }
-        values += count_values(&native);
+        values.push((sc.name.clone(), count_values(&native)));
     }
     values
 }
@@ -42,26 +59,10 @@ fn grid_lreal_and_real_all_scenarios() {
 fn every_order_and_difference_order_healthy_and_fault() {
     for real in [RealKind::Lreal, RealKind::Real] {
         for plan in common::every_order(real) {
-            let text = emit_st(&plan).unwrap();
-            for sc in standard(&plan, 2, 3).unwrap() {
-                if !["healthy", "fault"].contains(&sc.name.as_str()) {
-                    continue;
-                }
-                let native = run_native_for(&plan, &sc);
-                let st =
-                    run_st(&plan, &text, &sc).unwrap_or_else(|e| panic!("{}: {}", sc.name, e.0));
-                if let Some(m) = first_mismatch(&native, &st, "ST") {
-                    panic!(
-                        "{} ({}): {m}",
-                        sc.name,
-                        camgen::emit::st::command_line(&plan)
-                    );
-                }
-                assert!(
-                    count_values(&native) > 1000,
-                    "{}: too little compared",
-                    sc.name
-                );
+            let values = bit_exact_values(&plan, 2, 3, Some(&["healthy", "fault"]));
+            assert_eq!(values.len(), 2);
+            for (name, count) in values {
+                assert!(count > 1000, "{name}: too little compared");
             }
         }
     }

@@ -122,7 +122,6 @@ pub fn assert_gate_bit_exact(plan: &Plan, executor: camgen::verify::Executor) ->
     values
 }
 
-/// [`small`] with the transient gate at `g` (`--gate G`).
 /// One small plan per AR order 1..=8 (q = n, D = 4) and per difference order D = 1..=7
 /// (n = 2, q = 2): the native blocks are compiled per n and per D, so each of these is its own
 /// code, and the GRID covers only some of them.
@@ -148,6 +147,7 @@ pub fn every_order(real: RealKind) -> Vec<Plan> {
     orders.chain(diffs).collect()
 }
 
+/// [`small`] with the transient gate at `g` (`--gate G`).
 pub fn small_gated(n: i64, q: i64, d: i64, real: RealKind, g: f64) -> Plan {
     let args = GenArgs {
         gate: Some(g),
