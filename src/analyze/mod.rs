@@ -457,6 +457,39 @@ impl<F: Real> Run<F> {
         self.stalled.is_none()
     }
 
+    /// Feeds `count` samples, sample i being `at(i)`, as as many calls of [`Run::push`] do: the
+    /// number fed, fewer than `count` only if the monitor got stuck ([`Run::stalled`]). In the
+    /// banks mode the sampler writes all the samples between two slow-task calls at once.
+    pub fn push_many(&mut self, count: usize, at: impl Fn(usize) -> (f64, bool)) -> usize {
+        let mut done = 0;
+        while done < count && self.stalled.is_none() {
+            let Wiring::Banks { buf, sampler, .. } = &mut self.blocks else {
+                let (torque, boundary) = at(done);
+                self.push(torque, boundary);
+                done += 1;
+                continue;
+            };
+            let k = (count - done).min(self.to_call);
+            sampler.step_many(buf, k, |i| {
+                let (torque, boundary) = at(done + i);
+                (F::from_f64(torque), boundary)
+            });
+            self.fed += k;
+            done += k;
+            self.to_call -= k;
+            if self.to_call == 0 {
+                self.to_call = self.every;
+                self.call();
+            }
+        }
+        done
+    }
+
+    /// The monitor got stuck: feeding more changes nothing ([`Analysis::stalled`]).
+    pub fn stalled(&self) -> bool {
+        self.stalled.is_some()
+    }
+
     /// One slow-task call, and what it did.
     fn call(&mut self) {
         let step = self.blocks.call(&self.inputs, self.len);
@@ -568,11 +601,12 @@ pub fn run_monitor<F: Real>(
 ) -> Analysis {
     let mut run = Run::<F>::new(plan);
     progress.start(torque.len());
-    for (t, (&x, &b)) in torque.iter().zip(boundary).enumerate() {
-        if !run.push(x, b) {
-            break;
-        }
-        progress.tick(t + 1);
+    let len = torque.len().min(boundary.len());
+    let mut fed = 0;
+    while fed < len && !run.stalled() {
+        let count = BLOCK_SAMPLES.min(len - fed);
+        fed += run.push_many(count, |i| (torque[fed + i], boundary[fed + i]));
+        progress.tick(fed);
     }
     progress.finish();
     run.finish()
@@ -616,6 +650,13 @@ impl Kept {
         }
     }
 
+    /// Keeps what it still takes of `samples`.
+    fn extend(&mut self, samples: &[Sample]) {
+        if self.torque.len() < self.limit {
+            samples.iter().for_each(|s| self.push(s));
+        }
+    }
+
     #[inline(always)]
     fn push(&mut self, s: &Sample) {
         if self.torque.len() < self.limit {
@@ -644,16 +685,15 @@ fn drive<F: Real>(
     let mut run = Run::<F>::new(plan);
     let mut reported = 0;
     let mut block = Vec::with_capacity(BLOCK_SAMPLES);
-    'read: while stream.next_samples(&mut block, BLOCK_SAMPLES)? {
-        for s in &block {
-            kept.push(s);
-            if !run.push(s.torque, s.boundary) {
-                break 'read;
-            }
-        }
+    while stream.next_samples(&mut block, BLOCK_SAMPLES)? {
+        let fed = run.push_many(block.len(), |i| (block[i].torque, block[i].boundary));
+        kept.extend(&block[..fed]);
         let c = stream.consumed();
         bar.add(c.saturating_sub(reported));
         reported = c;
+        if run.stalled() {
+            break;
+        }
     }
     bar.add(stream.file_len().saturating_sub(reported));
     Ok(run.finish())

@@ -52,6 +52,12 @@ impl<F: Real> Differencer<F> {
         }
     }
 
+    /// D, the difference order.
+    #[inline]
+    pub fn order(&self) -> usize {
+        self.d
+    }
+
     /// One sample. `boundary` is TRUE on the first sample of a new segment (or buffer).
     #[inline]
     pub fn step(&mut self, x: F, boundary: bool) {
@@ -62,18 +68,7 @@ impl<F: Real> Differencer<F> {
     /// out, so the window restarts at the previous sample (`boundary` takes precedence).
     #[inline]
     pub fn step_restart(&mut self, x: F, boundary: bool, restart: bool) {
-        // Tau[i] := Tau[i - 1], i = D down to 1; Tau[0] := x.
-        self.tau.push(x);
-        if boundary {
-            self.run = 1;
-        } else if restart {
-            // WINDOW >= 2 (D >= 1): the previous sample and this one.
-            self.run = 2;
-        } else if self.run < self.tau.size() as i32 {
-            self.run += 1;
-        }
-        self.valid = self.run == self.tau.size() as i32;
-        self.y = if self.valid {
+        self.y = if self.advance(x, boundary, restart) {
             let tau = self.tau.words();
             match self.d {
                 1 => difference::<F, 1>(tau),
@@ -88,6 +83,35 @@ impl<F: Real> Differencer<F> {
         } else {
             F::ZERO
         };
+    }
+
+    /// [`Differencer::step`] compiled for this block's D (`D == self.d`), so a caller that runs
+    /// many samples chooses the D once, not per sample.
+    #[inline(always)]
+    pub fn step_d<const D: usize>(&mut self, x: F, boundary: bool) {
+        debug_assert_eq!(D, self.d);
+        self.y = if self.advance(x, boundary, false) {
+            difference::<F, D>(self.tau.words())
+        } else {
+            F::ZERO
+        };
+    }
+
+    /// The shift, the window count and `Valid`; true when y is to be computed.
+    #[inline(always)]
+    fn advance(&mut self, x: F, boundary: bool, restart: bool) -> bool {
+        // Tau[i] := Tau[i - 1], i = D down to 1; Tau[0] := x.
+        self.tau.push(x);
+        if boundary {
+            self.run = 1;
+        } else if restart {
+            // WINDOW >= 2 (D >= 1): the previous sample and this one.
+            self.run = 2;
+        } else if self.run < self.tau.size() as i32 {
+            self.run += 1;
+        }
+        self.valid = self.run == self.tau.size() as i32;
+        self.valid
     }
 }
 

@@ -213,6 +213,45 @@ impl<F: Real> Track<F> {
     /// reference is valid (the gate's scale stops learning; unused without `--gate`).
     #[inline]
     pub fn sample(&mut self, x: F, boundary: bool, restart: bool, frozen: bool) {
+        self.sample_d::<0>(x, boundary, restart, frozen);
+    }
+
+    /// [`Track::sample`] for each of `xs` (with `boundary[i]`), `restart` on the first, up to
+    /// and including the first sample that finishes a window or is refused: the number taken
+    /// (0 for no samples), and the state is what as many calls of `sample` leave. The
+    /// differencer's D is chosen once for the run, not per sample.
+    pub fn samples(&mut self, xs: &[F], boundary: &[bool], restart: bool, frozen: bool) -> usize {
+        match self.diff.order() {
+            1 => self.samples_d::<1>(xs, boundary, restart, frozen),
+            2 => self.samples_d::<2>(xs, boundary, restart, frozen),
+            3 => self.samples_d::<3>(xs, boundary, restart, frozen),
+            4 => self.samples_d::<4>(xs, boundary, restart, frozen),
+            5 => self.samples_d::<5>(xs, boundary, restart, frozen),
+            6 => self.samples_d::<6>(xs, boundary, restart, frozen),
+            7 => self.samples_d::<7>(xs, boundary, restart, frozen),
+            d => unreachable!("D = {d} (checked in Differencer::new)"),
+        }
+    }
+
+    fn samples_d<const D: usize>(
+        &mut self,
+        xs: &[F],
+        boundary: &[bool],
+        restart: bool,
+        frozen: bool,
+    ) -> usize {
+        for (i, (&x, &b)) in xs.iter().zip(boundary).enumerate() {
+            self.sample_d::<D>(x, b, restart && i == 0, frozen);
+            if self.finished || self.refused {
+                return i + 1;
+            }
+        }
+        xs.len().min(boundary.len())
+    }
+
+    /// The body of [`Track::sample`], with the differencer compiled for D (0: chosen per call).
+    #[inline(always)]
+    fn sample_d<const D: usize>(&mut self, x: F, boundary: bool, restart: bool, frozen: bool) {
         self.finished = false;
         self.refused = false;
         if restart {
@@ -241,7 +280,11 @@ impl<F: Real> Track<F> {
                         pass
                     }
                     None => {
-                        self.diff.step(x, boundary || first);
+                        if D == 0 {
+                            self.diff.step(x, boundary || first);
+                        } else {
+                            self.diff.step_d::<D>(x, boundary || first);
+                        }
                         self.diff.valid
                     }
                 };

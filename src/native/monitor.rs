@@ -179,18 +179,21 @@ impl<F: Real> Monitor<F> {
     }
 
     /// At most `slice` samples of full banks, in bank order. Every bank starts a window; a
-    /// refused sample releases its bank at once (the next starts fresh).
+    /// refused sample releases its bank at once (the next starts fresh). The samples between
+    /// two events (a finished window, a refused sample) go to the track as one run: the
+    /// report of the others does nothing.
     fn process(&mut self, buf: &mut Buffer<F>, threshold: F) {
         let mut processed = 0;
         while processed < self.slice && buf.full[self.bank as usize] {
             let at = self.bank as usize * buf.len + self.pos as usize;
-            self.track.sample(
-                buf.sample[at],
-                buf.boundary[at],
+            let count = ((self.slice - processed) as usize).min(buf.len - self.pos as usize);
+            let taken = self.track.samples(
+                &buf.sample[at..at + count],
+                &buf.boundary[at..at + count],
                 self.pos == 0,
                 self.assess.reference_valid,
             );
-            self.pos += 1;
+            self.pos += taken as i32;
             self.track.report(
                 &mut self.assess,
                 threshold,
@@ -202,7 +205,7 @@ impl<F: Real> Monitor<F> {
                 self.bank = 1 - self.bank;
                 self.pos = 0;
             }
-            processed += 1;
+            processed += taken as i32;
         }
     }
 }

@@ -35,6 +35,9 @@ pub struct Oriv<F: Real> {
     /// Output: a numerical fault (det zero, or a quantity beyond GUARD); no more updates until
     /// restart.
     pub fault: bool,
+    /// The update runs as AVX code ([`Oriv::update`]); true only where the CPU has AVX.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    avx: bool,
 }
 
 impl<F: Real> Oriv<F> {
@@ -59,6 +62,7 @@ impl<F: Real> Oriv<F> {
             theta: vec![F::ZERO; n],
             updates: 0,
             fault: false,
+            avx: has_avx(),
         }
     }
 
@@ -100,8 +104,31 @@ impl<F: Real> Oriv<F> {
         self.fault = false;
     }
 
-    /// One update, through the copy of [`Oriv::update_n`] for this n.
+    /// One update, through the copy of [`Oriv::update_n`] for this n: compiled for AVX where
+    /// the CPU has it. The same IEEE operations in the same order, so the same bits (AVX only
+    /// encodes them with three operands and no register copies; nothing is fused, Rust never
+    /// contracts a product and a sum); `cargo bench --bench analyze` measured the whole
+    /// `camgen analyze` 10 % faster with it. Test: `avx_and_baseline_updates_are_the_same`.
     fn update(&mut self, y: F) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is true only when the CPU supports AVX (`has_avx`), the one
+            // requirement of calling a `target_feature(enable = "avx")` function.
+            unsafe { self.update_avx(y) };
+            return;
+        }
+        self.update_any(y);
+    }
+
+    /// [`Oriv::update_any`] compiled with AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn update_avx(&mut self, y: F) {
+        self.update_any(y);
+    }
+
+    #[inline(always)]
+    fn update_any(&mut self, y: F) {
         match self.n {
             1 => self.update_n::<1>(y),
             2 => self.update_n::<2>(y),
@@ -122,6 +149,7 @@ impl<F: Real> Oriv<F> {
     /// Each accumulator adds its terms in the canonical order; where one loop here fills
     /// several accumulators (eta[j] for every j, in one pass over k), each one still starts
     /// from 0.0 and takes its terms in increasing index order, so the bits are the ST's.
+    #[inline(always)]
     fn update_n<const N: usize>(&mut self, y: F) {
         let g = self.guard;
         let within = |x: F| x.abs() <= g;
@@ -261,6 +289,14 @@ impl<F: Real> Oriv<F> {
     }
 }
 
+/// The CPU runs AVX instructions (false off x86_64).
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx");
+    #[cfg(not(target_arch = "x86_64"))]
+    return false;
+}
+
 impl<F: Real> Dump for Oriv<F> {
     fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
         let n = self.n;
@@ -282,5 +318,67 @@ impl<F: Real> Dump for Oriv<F> {
         for (i, v) in self.rho.iter().enumerate() {
             out.push((format!("{prefix}Rzy[{i}]"), v.bits()));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::GenArgs;
+
+    /// The AVX and the baseline build of the update leave the same state bits after every call:
+    /// every n, q 6 and 16, LREAL and REAL, through updates, restarts, invalid differences and
+    /// numerical faults (a burst of large differences). The AVX one is what every other test
+    /// compares with the ST and the C on this machine.
+    #[test]
+    fn avx_and_baseline_updates_are_the_same() {
+        assert!(
+            has_avx() || !cfg!(target_arch = "x86_64"),
+            "this x86_64 CPU has no AVX: the AVX update cannot be compared"
+        );
+        for n in 1..=8 {
+            for q in [6, 16] {
+                let args = GenArgs {
+                    order: Some(n),
+                    q: Some(q.max(n)),
+                    ..Default::default()
+                };
+                let plan = Plan::new(&args.resolve().unwrap());
+                same_bits::<f64>(&plan);
+                same_bits::<f32>(&plan);
+            }
+        }
+    }
+
+    fn same_bits<F: Real>(plan: &Plan) {
+        let mut avx = Oriv::<F>::new(plan);
+        let mut base = Oriv::<F>::new(plan);
+        base.avx = false;
+        let (mut faults, mut updates) = (0, 0);
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        for t in 0..3000u32 {
+            // A stable AR(2)-like signal from a small LCG, with a burst of large values.
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let noise = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let burst = if (1000..1040).contains(&(t % 1500)) {
+                1e30
+            } else {
+                1.0
+            };
+            let y = F::from_f64(noise * burst * 1e-3);
+            let (restart, valid) = (t % 500 == 0, t % 377 != 5);
+            avx.step(restart, y, valid);
+            base.step(restart, y, valid);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            avx.dump("", &mut a);
+            base.dump("", &mut b);
+            assert_eq!(a, b, "n {}, m {}, call {t}", plan.n, plan.m);
+            faults += avx.fault as u32;
+            updates += avx.updates;
+        }
+        assert!(updates > 0, "updates ran");
+        assert!(faults > 0, "the burst made a numerical fault");
     }
 }

@@ -105,6 +105,47 @@ impl Sampler {
             }
         }
     }
+
+    /// `count` enabled fast-task cycles with no monitor call between them, sample i being
+    /// `at(i)`: what as many calls of [`Sampler::step`] with `enable` TRUE leave, written a bank
+    /// segment at a time.
+    pub fn step_many<F: Real>(
+        &mut self,
+        buf: &mut Buffer<F>,
+        count: usize,
+        mut at: impl FnMut(usize) -> (F, bool),
+    ) {
+        // Ticks wraps from COUNT_MAX to 0: counting modulo 2^32.
+        buf.ticks = buf.ticks.wrapping_add(count as u32);
+        let mut i = 0;
+        while i < count {
+            let bank = self.bank as usize;
+            if self.pos == 0 && buf.full[bank] {
+                // The monitor does not run before the last of these cycles: each one drops.
+                let rest = u32::try_from(count - i).unwrap_or(COUNT_MAX);
+                buf.dropped = buf.dropped.saturating_add(rest);
+                if !self.overrun && buf.overruns < COUNT_MAX {
+                    buf.overruns += 1;
+                }
+                self.overrun = true;
+                return;
+            }
+            self.overrun = false;
+            let start = bank * buf.len + self.pos as usize;
+            let k = (count - i).min(buf.len - self.pos as usize);
+            let samples = buf.sample[start..start + k].iter_mut();
+            for (j, (x, b)) in samples.zip(&mut buf.boundary[start..start + k]).enumerate() {
+                (*x, *b) = at(i + j);
+            }
+            i += k;
+            self.pos += k as i32;
+            if self.pos == buf.len as i32 {
+                buf.full[bank] = true;
+                self.bank = 1 - self.bank;
+                self.pos = 0;
+            }
+        }
+    }
 }
 
 impl Dump for Sampler {
@@ -112,5 +153,61 @@ impl Dump for Sampler {
         out.push((format!("{prefix}Overrun"), self.overrun as u64));
         out.push((format!("{prefix}Bank"), self.bank as i64 as u64));
         out.push((format!("{prefix}Pos"), self.pos as i64 as u64));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{BUFFER_RANGE, GenArgs};
+
+    /// Against one `step` per cycle, through full banks (drops, overruns) and Ticks' wrap.
+    #[test]
+    fn step_many_is_step_repeated() {
+        let args = GenArgs {
+            buffer: Some(BUFFER_RANGE.0),
+            ..Default::default()
+        };
+        let plan = Plan::new(&args.resolve().unwrap());
+        let (mut one, mut many) = (
+            (Sampler::default(), Buffer::<f64>::new(&plan)),
+            (Sampler::default(), Buffer::<f64>::new(&plan)),
+        );
+        one.1.ticks = COUNT_MAX - 200;
+        many.1.ticks = COUNT_MAX - 200;
+        let mut t = 0usize;
+        for (round, count) in [0, 1, 30, 70, 99, 2, 140, 300, 50, 1, 101, 60]
+            .into_iter()
+            .enumerate()
+        {
+            let at = |i: usize| ((t + i) as f64 * 0.25 - 1.0, (t + i) % 5 == 0);
+            for i in 0..count {
+                let (x, b) = at(i);
+                one.0.step(&mut one.1, true, x, b);
+            }
+            many.0.step_many(&mut many.1, count, at);
+            t += count;
+            let state = |(s, b): &(Sampler, Buffer<f64>)| {
+                (
+                    s.bank,
+                    s.pos,
+                    s.overrun,
+                    b.full,
+                    b.overruns,
+                    b.dropped,
+                    b.ticks,
+                    b.sample.clone(),
+                    b.boundary.clone(),
+                )
+            };
+            assert_eq!(state(&one), state(&many), "round {round}");
+            // The monitor releases a bank now and then.
+            if round % 3 == 2 {
+                let bank = (round / 3) % 2;
+                one.1.full[bank] = false;
+                many.1.full[bank] = false;
+            }
+        }
+        assert!(one.1.overruns > 0 && one.1.dropped > 0 && one.1.ticks < 1000);
     }
 }
