@@ -7,6 +7,7 @@
 
 pub mod analyze;
 pub mod args;
+pub mod avx;
 pub mod blocks;
 pub mod cbuild;
 pub mod cli;

@@ -46,6 +46,7 @@
 use serde::Serialize;
 
 use crate::analyze::tune::{self, Spread};
+use crate::avx::Avx;
 use crate::native::Differencer;
 use crate::native::gate::{Gate, warm};
 use crate::params::RealKind;
@@ -154,9 +155,7 @@ pub struct Suitability {
 /// The smallest gap between distinct values, accepted as a lattice step when at least 99 % of
 /// the values are within 1 % of a step of the lattice through the first value.
 pub fn lattice_step(values: &[f64]) -> Option<f64> {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    // Unstable is the same order: values equal under total_cmp have the same bits.
-    v.sort_unstable_by(f64::total_cmp);
+    let mut v = sorted_finite(values);
     v.dedup();
     let q = v
         .windows(2)
@@ -174,6 +173,22 @@ pub fn lattice_step(values: &[f64]) -> Option<f64> {
         })
         .count();
     (on as f64 >= 0.99 * values.len() as f64).then_some(q)
+}
+
+/// The finite values in [`f64::total_cmp`]'s order, sorted as that order's integer keys (an
+/// integer sort is faster; the key is its own inverse). Unstable is the same order: equal keys
+/// are equal bits.
+fn sorted_finite(values: &[f64]) -> Vec<f64> {
+    let key = |bits: u64| bits ^ (((bits as i64 >> 63) as u64) >> 1);
+    let mut keys: Vec<i64> = values
+        .iter()
+        .filter(|x| x.is_finite())
+        .map(|x| key(x.to_bits()) as i64)
+        .collect();
+    keys.sort_unstable();
+    keys.iter()
+        .map(|&k| f64::from_bits(key(k as u64)))
+        .collect()
 }
 
 /// 1.4826 times the median absolute deviation: the standard deviation of a normal sample,
@@ -225,6 +240,11 @@ pub fn gated_differences(
 /// [`periodic_plain`] runs. [`LAG_BLOCK`] lags run side by side over t, so their independent
 /// additions overlap and the lagged values of one t are contiguous.
 fn periodic(y: &[Option<f64>], lags: (usize, usize)) -> (usize, f64) {
+    periodic_with(y, lags, Avx::detect())
+}
+
+/// [`periodic`], its lag blocks compiled for AVX with a token (the same bits, [`crate::avx`]).
+fn periodic_with(y: &[Option<f64>], lags: (usize, usize), avx: Option<Avx>) -> (usize, f64) {
     // At most 200000 samples: enough for a fraction to 1e-2, and bounded work.
     let y = &y[..y.len().min(200_000)];
     let count = y.iter().flatten().count();
@@ -246,6 +266,16 @@ fn periodic(y: &[Option<f64>], lags: (usize, usize)) -> (usize, f64) {
         .map(|v| Some(centred(v)).filter(|x| !x.is_nan()).unwrap_or(0.0))
         .collect();
     let sq: Vec<f64> = c.iter().map(|x| x * x).collect();
+    crate::avx::run(
+        avx,
+        #[inline(always)]
+        || best_lag(&c, &sq, &ok, lags),
+    )
+}
+
+/// The best lag of [`periodic`], [`LAG_BLOCK`] lags at a time.
+#[inline(always)]
+fn best_lag(c: &[f64], sq: &[f64], ok: &[f64], lags: (usize, usize)) -> (usize, f64) {
     let last = lags.1.min(c.len().saturating_sub(1));
     let mut best = (0, 0.0);
     let mut lag0 = lags.0;
@@ -253,11 +283,11 @@ fn periodic(y: &[Option<f64>], lags: (usize, usize)) -> (usize, f64) {
         let block = LAG_BLOCK.min(last + 1 - lag0);
         let mut sums = [[0.0; 3]; LAG_BLOCK];
         if block == LAG_BLOCK {
-            sums = lag_block(&c, &sq, &ok, lag0);
+            sums = lag_block(c, sq, ok, lag0);
         } else {
             for (k, s) in sums.iter_mut().take(block).enumerate() {
                 for t in lag0 + k..c.len() {
-                    *s = lag_term(*s, &c, &sq, &ok, t, t - lag0 - k);
+                    *s = lag_term(*s, c, sq, ok, t, t - lag0 - k);
                 }
             }
         }
@@ -313,6 +343,7 @@ fn lag_term(s: [f64; 3], c: &[f64], sq: &[f64], ok: &[f64], t: usize, u: usize) 
 }
 
 /// [sxy, sxx, syy] of each lag `lag0 .. lag0 + LAG_BLOCK`, over t in increasing order.
+#[inline(always)]
 fn lag_block(c: &[f64], sq: &[f64], ok: &[f64], lag0: usize) -> [[f64; 3]; LAG_BLOCK] {
     let top = lag0 + LAG_BLOCK - 1;
     // Lag lag0 + k starts at t = lag0 + k; from t = top on every lag of the block has a pair.
@@ -756,21 +787,53 @@ mod tests {
             (&y[..900], (64, 1024)),
             (&y[..20], (1, 7)),
         ] {
-            let (lag, r) = periodic(y, lags);
             let (plain_lag, plain_r) = periodic_plain(y, mean(y), lags);
-            assert_eq!(
-                (lag, r.to_bits()),
-                (plain_lag, plain_r.to_bits()),
-                "{lags:?}"
-            );
-            assert!(r > 0.0, "{lags:?}");
+            // With and without AVX (crate::avx).
+            for avx in [Avx::detect(), None] {
+                let (lag, r) = periodic_with(y, lags, avx);
+                assert_eq!(
+                    (lag, r.to_bits()),
+                    (plain_lag, plain_r.to_bits()),
+                    "{lags:?}, AVX {}",
+                    avx.is_some()
+                );
+                assert!(r > 0.0, "{lags:?}");
+            }
         }
+        assert!(
+            Avx::detect().is_some() || !cfg!(target_arch = "x86_64"),
+            "this x86_64 CPU has no AVX: the AVX lag blocks were not compared"
+        );
         // An infinite difference takes the loop per lag (inf times 0.0 would be NaN).
         let mut inf = y.clone();
         inf[100] = Some(f64::INFINITY);
         let plain = periodic_plain(&inf, mean(&inf), (64, 1024));
         assert_eq!(periodic(&inf, (64, 1024)), plain);
         assert_eq!(periodic(&[None; 10], (1, 5)), (0, 0.0));
+    }
+
+    #[test]
+    fn sorted_finite_is_the_total_cmp_order() {
+        let mut v: Vec<f64> = (0..2000)
+            .map(|k| ((k * 7919) % 2003) as f64 * 0.37 - 300.0)
+            .collect();
+        v.extend([
+            0.0,
+            -0.0,
+            0.0,
+            -0.0,
+            5e-324,
+            -5e-324,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+        ]);
+        v.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN]);
+        let mut expected: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        expected.sort_by(f64::total_cmp);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&sorted_finite(&v)), bits(&expected));
+        assert_eq!(expected.len(), 2009);
     }
 
     #[test]

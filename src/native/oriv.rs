@@ -4,6 +4,7 @@
 use super::real::Real;
 use super::shift::ShiftRegister;
 use super::state::Dump;
+use crate::avx::Avx;
 use crate::plan::Plan;
 
 /// The AR orders ORIV is compiled for, one update function each (the `--order` range): the loops
@@ -35,9 +36,8 @@ pub struct Oriv<F: Real> {
     /// Output: a numerical fault (det zero, or a quantity beyond GUARD); no more updates until
     /// restart.
     pub fault: bool,
-    /// The update runs as AVX code ([`Oriv::update`]); true only where the CPU has AVX.
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    avx: bool,
+    /// The update runs as AVX code where the CPU has it ([`Oriv::update`]).
+    avx: Option<Avx>,
 }
 
 impl<F: Real> Oriv<F> {
@@ -62,7 +62,7 @@ impl<F: Real> Oriv<F> {
             theta: vec![F::ZERO; n],
             updates: 0,
             fault: false,
-            avx: has_avx(),
+            avx: Avx::detect(),
         }
     }
 
@@ -104,26 +104,22 @@ impl<F: Real> Oriv<F> {
         self.fault = false;
     }
 
-    /// One update, through the copy of [`Oriv::update_n`] for this n: compiled for AVX where
-    /// the CPU has it. The same IEEE operations in the same order, so the same bits (AVX only
-    /// encodes them with three operands and no register copies; nothing is fused, Rust never
-    /// contracts a product and a sum); `cargo bench --bench analyze` measured the whole
-    /// `camgen analyze` 10 % faster with it. Test: `avx_and_baseline_updates_are_the_same`.
+    /// One update, through the copy of [`Oriv::update_n`] for this n, compiled for AVX where
+    /// the CPU has it ([`crate::avx`]: the same bits).
+    #[inline]
     fn update(&mut self, y: F) {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: `avx` is true only when the CPU supports AVX (`has_avx`), the one
-            // requirement of calling a `target_feature(enable = "avx")` function.
-            unsafe { self.update_avx(y) };
-            return;
+        match self.avx {
+            Some(avx) => avx.run(
+                #[inline(always)]
+                || self.update_any(y),
+            ),
+            None => self.update_baseline(y),
         }
-        self.update_any(y);
     }
 
-    /// [`Oriv::update_any`] compiled with AVX.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    fn update_avx(&mut self, y: F) {
+    /// [`Oriv::update_any`] for any CPU (x86_64's SSE2).
+    #[inline(never)]
+    fn update_baseline(&mut self, y: F) {
         self.update_any(y);
     }
 
@@ -289,14 +285,6 @@ impl<F: Real> Oriv<F> {
     }
 }
 
-/// The CPU runs AVX instructions (false off x86_64).
-fn has_avx() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return std::arch::is_x86_feature_detected!("avx");
-    #[cfg(not(target_arch = "x86_64"))]
-    return false;
-}
-
 impl<F: Real> Dump for Oriv<F> {
     fn dump(&self, prefix: &str, out: &mut Vec<(String, u64)>) {
         let n = self.n;
@@ -333,7 +321,7 @@ mod tests {
     #[test]
     fn avx_and_baseline_updates_are_the_same() {
         assert!(
-            has_avx() || !cfg!(target_arch = "x86_64"),
+            Avx::detect().is_some() || !cfg!(target_arch = "x86_64"),
             "this x86_64 CPU has no AVX: the AVX update cannot be compared"
         );
         for n in 1..=8 {
@@ -353,7 +341,7 @@ mod tests {
     fn same_bits<F: Real>(plan: &Plan) {
         let mut avx = Oriv::<F>::new(plan);
         let mut base = Oriv::<F>::new(plan);
-        base.avx = false;
+        base.avx = None;
         let (mut faults, mut updates) = (0, 0);
         let mut seed = 0x9E37_79B9_7F4A_7C15u64;
         for t in 0..3000u32 {

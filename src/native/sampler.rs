@@ -180,7 +180,7 @@ mod tests {
             .into_iter()
             .enumerate()
         {
-            let at = |i: usize| ((t + i) as f64 * 0.25 - 1.0, (t + i) % 5 == 0);
+            let at = |i: usize| ((t + i) as f64 * 0.25 - 1.0, (t + i).is_multiple_of(5));
             for i in 0..count {
                 let (x, b) = at(i);
                 one.0.step(&mut one.1, true, x, b);
