@@ -5,7 +5,7 @@
 //! copy and an update, four f64 lanes instead of two, each lane on its own), and nothing is
 //! fused: FMA is not enabled and Rust never contracts a product and a sum. The callers'
 //! tests compare the two builds bit for bit (`oriv::avx_and_baseline_updates_are_the_same`,
-//! `suitability::periodic_is_the_same_with_and_without_avx`).
+//! `suitability::periodic_matches_the_loop_per_lag`).
 //!
 //! Measured (`cargo bench --bench analyze` and callgrind, README *Performance*): the ORIV update
 //! takes a fifth fewer instructions, and `camgen analyze` about a tenth less time.

@@ -345,7 +345,7 @@ mod tests {
         let (mut faults, mut updates) = (0, 0);
         let mut seed = 0x9E37_79B9_7F4A_7C15u64;
         for t in 0..3000u32 {
-            // A stable AR(2)-like signal from a small LCG, with a burst of large values.
+            // Uniform noise from a small LCG, with a burst of large values.
             seed = seed
                 .wrapping_mul(6_364_136_223_846_793_005)
                 .wrapping_add(1_442_695_040_888_963_407);

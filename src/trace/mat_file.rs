@@ -661,31 +661,29 @@ impl MatSource {
             }
             let torque = &self.torque.block[self.torque.at..self.torque.at + run];
             // The good prefix first, then one copy of it (no check per pushed sample).
-            let good =
-                match &self.boundary {
-                    Some(b) => {
-                        let flags = &b.block[b.at..b.at + run];
-                        let bad = |(t, f): (&f64, &f64)| !t.is_finite() || (*f != 0.0 && *f != 1.0);
-                        let good = torque.iter().zip(flags).position(bad).unwrap_or(run);
-                        out.extend(torque[..good].iter().zip(&flags[..good]).map(|(&t, &f)| {
-                            Sample {
-                                torque: t,
-                                boundary: f == 1.0,
-                                ideal: None,
-                            }
-                        }));
-                        good
-                    }
-                    None => {
-                        let good = torque.iter().position(|t| !t.is_finite()).unwrap_or(run);
-                        out.extend(torque[..good].iter().map(|&t| Sample {
-                            torque: t,
-                            boundary: false,
-                            ideal: None,
-                        }));
-                        good
-                    }
-                };
+            let good = match &self.boundary {
+                Some(b) => {
+                    let flags = &b.block[b.at..b.at + run];
+                    let bad = |(t, f): (&f64, &f64)| !t.is_finite() || !(*f == 0.0 || *f == 1.0);
+                    let good = torque.iter().zip(flags).position(bad).unwrap_or(run);
+                    let samples = torque[..good].iter().zip(&flags[..good]);
+                    out.extend(samples.map(|(&t, &f)| Sample {
+                        torque: t,
+                        boundary: f == 1.0,
+                        ideal: None,
+                    }));
+                    good
+                }
+                None => {
+                    let good = torque.iter().position(|t| !t.is_finite()).unwrap_or(run);
+                    out.extend(torque[..good].iter().map(|&t| Sample {
+                        torque: t,
+                        boundary: false,
+                        ideal: None,
+                    }));
+                    good
+                }
+            };
             for c in std::iter::once(&mut self.torque).chain(self.boundary.as_mut()) {
                 c.at += good;
                 c.read += good as u64;
