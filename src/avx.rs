@@ -7,8 +7,8 @@
 //! tests compare the two builds bit for bit (`oriv::avx_and_baseline_updates_are_the_same`,
 //! `suitability::periodic_matches_the_loop_per_lag`).
 //!
-//! Measured (`cargo bench --bench analyze` and callgrind, README *Performance*): the ORIV update
-//! takes a fifth fewer instructions, and `camgen analyze` about a tenth less time.
+//! Measured (callgrind and GNU time, README *Performance*): the ORIV update takes a fifth fewer
+//! instructions, and `camgen analyze` took 6 % less time side by side.
 
 /// Proof that the CPU runs AVX instructions: made only by [`Avx::detect`].
 #[derive(Clone, Copy, Debug)]

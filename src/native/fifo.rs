@@ -213,7 +213,7 @@ impl<F: Real> Track<F> {
     /// reference is valid (the gate's scale stops learning; unused without `--gate`).
     #[inline]
     pub fn sample(&mut self, x: F, boundary: bool, restart: bool, frozen: bool) {
-        self.sample_d::<0>(x, boundary, restart, frozen);
+        self.samples(&[x], &[boundary], restart, frozen);
     }
 
     /// [`Track::sample`] for each of `xs` (with `boundary[i]`), `restart` on the first, up to
@@ -249,7 +249,7 @@ impl<F: Real> Track<F> {
         xs.len().min(boundary.len())
     }
 
-    /// The body of [`Track::sample`], with the differencer compiled for D (0: chosen per call).
+    /// The body of [`Track::sample`], with the differencer compiled for D.
     #[inline(always)]
     fn sample_d<const D: usize>(&mut self, x: F, boundary: bool, restart: bool, frozen: bool) {
         self.finished = false;
@@ -280,11 +280,7 @@ impl<F: Real> Track<F> {
                         pass
                     }
                     None => {
-                        if D == 0 {
-                            self.diff.step(x, boundary || first);
-                        } else {
-                            self.diff.step_d::<D>(x, boundary || first);
-                        }
+                        self.diff.step_d::<D>(x, boundary || first);
                         self.diff.valid
                     }
                 };
